@@ -1,0 +1,98 @@
+"""The sub-commands: each adds its parser and a `run(args) -> exit status`."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from ipu.compiler.check import CheckOptions, check_task
+from ipu.dsl.source import Span
+
+from .report import EXIT_OK, print_warnings
+from .summary import check_json, check_text
+
+
+def _overrides(pairs: list[str]) -> dict:
+    out = {}
+    for i, pair in enumerate(pairs or []):
+        name, sep, value = pair.partition("=")
+        span = Span("<command line>", 1, 1, 1, len(pair) + 4)
+        if not sep or not name.strip():
+            from ipu.compiler.errors import ParameterError
+            raise ParameterError(f"-p {pair}: expected name=value", span,
+                                 "for example -p boxes=5")
+        out[name.strip()] = (value.strip(), span)
+    return out
+
+
+def add_task_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("task", metavar="TASK", help="task file (YAML)")
+    p.add_argument("-p", dest="params", action="append", metavar="K=V", default=[],
+                   help="set a task parameter (repeatable)")
+    p.add_argument("--prefs", metavar="FILE", help="a preference file (constraints, params)")
+    p.add_argument("--max-actions", type=int, default=100_000, metavar="N",
+                   help="refuse to ground more actions than this (default 100000)")
+
+
+def load_checked(args):
+    """Load and check the task named on the command line; returns (spec, task IR)."""
+    from ipu.dsl import load_prefs_file, load_task_file
+    spec = load_task_file(args.task)
+    prefs = load_prefs_file(args.prefs) if args.prefs else None
+    if prefs is not None:
+        _prefs_match(prefs, spec)
+    options = CheckOptions(overrides=_overrides(args.params), prefs=prefs,
+                           max_actions=args.max_actions)
+    return spec, check_task(spec, options)
+
+
+def _prefs_match(prefs, spec):
+    if str(prefs.task) != str(spec.task):
+        from ipu.dsl.errors import SchemaError
+        raise SchemaError(f"this preference file is for task '{prefs.task}', not "
+                          f"'{spec.task}'", getattr(prefs.task, "span", None),
+                          "use the preference file written for this task")
+
+
+# ---------------------------------------------------------------- check
+
+
+def add_check(sub) -> None:
+    p = sub.add_parser("check", help="parse and check a task; print a summary",
+                       description="Parse and check a task file; print a summary of its "
+                       "types, objects, grounded actions, observations and state space.",
+                       epilog="example: ipu check tasks/box_stacking.yaml -p boxes=6 "
+                       "--prefs tasks/prefs/no_yellow_on_level_1.yaml")
+    add_task_options(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.set_defaults(run=run_check)
+
+
+def run_check(args) -> int:
+    _, task = load_checked(args)
+    if args.json:
+        print(json.dumps(check_json(task), indent=2))
+    else:
+        print_warnings(task.warnings)
+        print(check_text(task, args.task))
+    return EXIT_OK
+
+
+# ---------------------------------------------------------------- schema
+
+
+def add_schema(sub) -> None:
+    p = sub.add_parser("schema", help="print the JSON Schema of task files",
+                       description="Print the JSON Schema of task files, for editors.",
+                       epilog="example: ipu schema > ipu-task.schema.json")
+    p.add_argument("--prefs", action="store_true", help="the schema of preference files")
+    p.set_defaults(run=run_schema)
+
+
+def run_schema(args) -> int:
+    from ipu.dsl import schema
+    doc = schema.prefs_json_schema() if args.prefs else schema.task_json_schema()
+    json.dump(doc, sys.stdout, indent=2)
+    print()
+    return EXIT_OK

@@ -1,0 +1,229 @@
+"""Action schemas, oracle questions, observation channels and settle rules."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from ipu.dsl import ast
+
+from . import ir, text
+from .declare import param_type
+from .effects import EffectTyper, effect_ctx
+from .errors import CheckError, Diagnostics, DomainError, TypeMismatchError, UnknownNameError
+from .typecheck import Ctx, Typer, suggest
+from .types import BOOL, FLOAT, INT, Ty
+
+
+def declare_actions(spec, typer: Typer, diag: Diagnostics) -> dict[str, ir.ActionSchema]:
+    actions = {}
+    for head, body in (spec.actions or {}).items():
+        try:
+            schema = _action(head, body, typer)
+        except CheckError as err:
+            diag.error(err)
+            continue
+        except Exception as err:
+            if not hasattr(err, "span"):
+                raise
+            diag.error(err)
+            continue
+        if schema.name in actions:
+            diag.error(CheckError(f"action '{schema.name}' is declared twice", schema.span))
+        actions[schema.name] = schema
+    return actions
+
+
+def _action(head, body, typer: Typer) -> ir.ActionSchema:
+    sig = text.signature(head)
+    params = tuple(_action_param(p, typer) for p in sig.params)
+    names = {var.name: var for var, _ in params}
+    span = getattr(body, "span", None) or sig.span
+    when = None
+    if body.when is not None:
+        when = typer.boolean(text.expression(body.when, span),
+                             Ctx(f"the precondition of {sig.name}", vars=names))
+    ctx = effect_ctx(f"an effect of {sig.name}", names)
+    effects = EffectTyper(typer).block(body.do, ctx, span)
+    oracle = _oracle(body, typer, ctx, sig.name, span) if body.oracle is not None else None
+    observe = None
+    if body.observe is not None:
+        observe = channels(body.observe, typer, replace(ctx, where=f"an observation of {sig.name}"))
+    cost = _number(body.cost, typer, ctx, span, f"the cost of {sig.name}")
+    reward = _number(body.reward, typer, ctx, span, f"the reward of {sig.name}")
+    return ir.ActionSchema(sig.name, params, when, effects, observe, cost, reward, oracle,
+                           sig.span, str(body.doc or ""))
+
+
+def _action_param(p, typer: Typer):
+    sym = typer.sym
+    if p.kind == "int" and p.lo is not None:
+        ctx = Ctx(f"the range of parameter '{p.name}'", state=False, time=False)
+        lo, hi = typer.constant(p.lo, ctx, INT), typer.constant(p.hi, ctx, INT)
+        if lo > hi:
+            raise DomainError(f"empty range {lo}..{hi} for parameter '{p.name}'", p.span,
+                              "the lower bound is above the upper bound")
+        src = ir.Source(lo=ir.Const(INT, p.span, lo), hi=ir.Const(INT, p.span, hi),
+                        bound=(lo, hi))
+        return sym.new_var(p.name, INT, p.span), src
+    if p.kind == "int":
+        raise DomainError(f"parameter '{p.name}' needs a range: {p.name}: int in lo..hi", p.span,
+                          "actions are grounded, so every parameter must be finite")
+    ty = param_type(p, sym)
+    if ty.kind == "obj":
+        return sym.new_var(p.name, ty, p.span), ir.Source(type_name=ty.name)
+    if ty == BOOL:
+        return sym.new_var(p.name, BOOL, p.span), ir.Source(
+            lo=ir.Const(INT, p.span, 0), hi=ir.Const(INT, p.span, 1), bound=(0, 1))
+    n = len(sym.enums[ty.name])
+    return sym.new_var(p.name, ty, p.span), ir.Source(
+        lo=ir.Const(INT, p.span, 0), hi=ir.Const(INT, p.span, n - 1), bound=(0, n - 1))
+
+
+def _number(value, typer, ctx, span, where):
+    if value is None:
+        return None
+    out = typer.expr(text.expression(value, span), replace(ctx, where=where))
+    if not out.ty.numeric:
+        raise TypeMismatchError(f"{where} must be a number, but this is {out.ty}",
+                                text.span_of(value, span))
+    return typer.coerce(out, FLOAT, None)
+
+
+def _oracle(body, typer: Typer, ctx, name, span) -> ir.Oracle:
+    node = text.expression(body.oracle, span)
+    if not isinstance(node, ast.Attr):
+        raise CheckError(f"the oracle of {name} must name one property: obj.prop", node.span)
+    target = EffectTyper(typer)._unfolded(node, ctx)
+    if not target.state:
+        typer_diag_warning = f"{name} asks for '{target.prop}', which the robot can already see"
+        raise CheckError(typer_diag_warning, node.span,
+                         "oracle questions are for hidden or unobservable properties")
+    rel = _probability(body.reliability, typer, span, "reliability")
+    avail = _probability(body.availability, typer, span, "availability")
+    return ir.Oracle(target, rel, avail)
+
+
+def _probability(value, typer, span, what):
+    if value is None:
+        return None
+    p = typer.constant(text.expression(value, span), Ctx(what, state=False, time=False))
+    if not isinstance(p, (int, float)) or not 0 <= p <= 1:
+        raise DomainError(f"{what} must be a probability in 0..1, not {p}",
+                          text.span_of(value, span))
+    return ir.Const(FLOAT, text.span_of(value, span), float(p))
+
+
+# ---------------------------------------------------------------- observations
+
+
+def channels(mapping, typer: Typer, ctx: Ctx) -> tuple[ir.Channel, ...]:
+    out = []
+    for name, entry in mapping.items():
+        out.append(_channel(str(name), entry, typer, ctx))
+    return tuple(out)
+
+
+def _channel(name, entry, typer, ctx) -> ir.Channel:
+    span = text.span_of(name)
+    accuracy = distribution = None
+    if isinstance(entry, (str, int, float, bool)):
+        expr = typer.expr(text.expression(entry, span), ctx)
+    else:
+        expr = typer.expr(text.expression(entry.value, span), ctx) \
+            if getattr(entry, "value", None) is not None else None
+        if getattr(entry, "accuracy", None) is not None:
+            accuracy = typer.expr(text.expression(entry.accuracy, span), ctx, FLOAT)
+        if getattr(entry, "distribution", None) is not None:
+            distribution = _distribution(entry.distribution, typer, ctx, span)
+    ty = expr.ty if expr is not None else _dist_type(distribution)
+    values = _alphabet(name, expr, ty, typer, distribution, span)
+    return ir.Channel(name, ty, expr, values, span, accuracy, distribution)
+
+
+def _distribution(mapping, typer, ctx, span):
+    pairs = []
+    for key, prob in mapping.items():
+        v = typer.settle_enum(typer.expr(text.expression(key, span), replace(ctx, state=False)))
+        if not isinstance(v, ir.Const):
+            raise CheckError("the values of a distribution must be constants",
+                             text.span_of(key, span))
+        pairs.append((v, typer.expr(text.expression(prob, span), ctx, FLOAT)))
+    return tuple(pairs)
+
+
+def _dist_type(distribution):
+    return distribution[0][0].ty if distribution else INT
+
+
+def _alphabet(name, expr, ty, typer, distribution, span) -> tuple[int, ...]:
+    if ty.kind == "bool":
+        return (0, 1)
+    if ty.kind == "enum":
+        return tuple(range(len(typer.sym.enums[ty.name])))
+    if ty != INT:
+        raise TypeMismatchError(f"observation '{name}' must be an int, bool or enum, not {ty}",
+                                span, "observations are finite symbols")
+    if distribution is not None and expr is None:
+        return tuple(sorted({int(v.value) for v, _ in distribution}))
+    bound = typer.sym.bounds().of(expr)
+    if bound is None:
+        raise DomainError(f"observation '{name}' has no bounds known before planning", span,
+                          "write it with bounded properties, counts or a clamp like min(x, 9)")
+    lo, hi = bound
+    if hi - lo + 1 > 100_000:
+        raise DomainError(f"observation '{name}' has {hi - lo + 1} possible values", span,
+                          "an observation alphabet must be small")
+    return tuple(range(lo, hi + 1))
+
+
+# ---------------------------------------------------------------- settle rules
+
+
+def declare_settle(spec, typer: Typer, actions, diag: Diagnostics):
+    settle = spec.settle
+    if settle is None:
+        return 1, []
+    rounds = 1
+    if settle.max_rounds is not None:
+        rounds = typer.constant(text.expression(settle.max_rounds, settle.span),
+                                Ctx("max_rounds", state=False, time=False), INT)
+        if rounds < 1:
+            diag.error(DomainError("settle max_rounds must be at least 1",
+                                   text.span_of(settle.max_rounds, settle.span)))
+    rules = []
+    for i, rule in enumerate(settle.rules or []):
+        try:
+            rules.append(_rule(i, rule, typer, actions))
+        except CheckError as err:
+            diag.error(err)
+        except Exception as err:
+            if not hasattr(err, "span"):
+                raise
+            diag.error(err)
+    return rounds, rules
+
+
+def _rule(i, rule, typer: Typer, actions) -> ir.SettleRule:
+    span = getattr(rule, "span", None)
+    name = str(rule.name or f"rule {i + 1}")
+    after = None
+    if rule.after is not None:
+        after = frozenset(str(a) for a in rule.after)
+        for a in rule.after:
+            if str(a) not in actions:
+                raise UnknownNameError(f"settle rule '{name}' runs after unknown action '{a}'",
+                                       text.span_of(a, span), suggest(str(a), actions))
+    ctx = effect_ctx(f"the settle rule '{name}'", {})
+    loop = None
+    if rule.for_ is not None:
+        b = text.binding(rule.for_, span)
+        var, src = typer.generator(b.var, b.source, ctx, b.span)
+        loop, ctx = (var, src), ctx.with_var(var)
+    if (rule.when is None) == (rule.unless is None):
+        raise CheckError(f"settle rule '{name}' needs exactly one of when: or unless:", span)
+    cond = typer.boolean(text.expression(rule.when or rule.unless, span), ctx)
+    if rule.unless is not None:
+        cond = typer.fold(ir.Unary(BOOL, cond.span, "not", cond))
+    effects = EffectTyper(typer).block(rule.do, ctx, span)
+    stop = str(rule.then or "continue") == "stop"
+    return ir.SettleRule(name, after, loop, cond, effects, stop, span)

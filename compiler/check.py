@@ -1,0 +1,326 @@
+"""The semantic check: a loaded task file (TaskSpec) to a typed, resolved TaskIR.
+
+Each pass is a function of the task so far; errors are collected per pass so that a
+person sees every mistake of one kind at once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields, is_dataclass, replace
+
+from ipu.dsl import ast
+from ipu.dsl.errors import TaskError
+
+from . import ir, text
+from .actions import channels, declare_actions, declare_settle
+from .declare import declare_derived, declare_enums, declare_params, declare_types
+from .errors import (CheckError, ConstraintError, Diagnostics, DomainError, GroundingError,
+                     UnknownNameError)
+from .ground import (MAX_GROUND_ACTIONS, MAX_STATE_SLOTS, ground_actions, hidden_configs,
+                     state_slots, state_space_log10)
+from .objects import build_objects, resolve_domains
+from .observations import build_alphabet
+from .lint import task_warnings
+from .typecheck import Ctx, Symbols, Typer, children, suggest
+from .types import BOOL, FLOAT, INT, obj
+
+
+@dataclass
+class CheckOptions:
+    """Parameter overrides (name -> (text, span)) and limits."""
+
+    overrides: dict = field(default_factory=dict)
+    prefs: object = None                   # a loaded PrefsSpec, or None
+    max_actions: int = MAX_GROUND_ACTIONS
+
+
+def check_task(spec, options: CheckOptions | None = None) -> ir.TaskIR:
+    """Check a loaded task and return its typed IR (raises TaskError / TaskErrors)."""
+    options = options or CheckOptions()
+    overrides = dict(options.overrides)
+    if options.prefs is not None:
+        overrides = {**_prefs_params(options.prefs), **overrides}
+    diag = Diagnostics()
+    params = declare_params(spec, overrides, diag)
+    diag.raise_if_any()
+    enums = declare_enums(spec, params, diag)
+    types, drafts = declare_types(spec, enums, diag)
+    diag.raise_if_any()
+    sym = Symbols(params, enums, types)
+    typer = Typer(sym)
+    _check_requires(spec, typer, diag)
+    diag.raise_if_any()
+    declare_derived(spec, sym, diag)
+    pending = build_objects(spec, sym, drafts, diag)
+    diag.raise_if_any()
+    resolve_domains(sym, drafts, pending, diag)
+    diag.raise_if_any()
+    horizon, discount, questions = _counters(spec, typer, diag)
+    sym.horizon = horizon
+    diag.raise_if_any()
+    _type_all_derived(sym, typer, diag)
+    actions = declare_actions(spec, typer, diag)
+    rounds, settle = declare_settle(spec, typer, actions, diag)
+    default_obs = _default_observe(spec, typer, diag)
+    goal, risk, rewards = _outcomes(spec, typer, diag)
+    constraints = _constraints(spec, options.prefs, typer, diag)
+    diag.raise_if_any()
+    grounded = ground_actions(actions, sym, options.max_actions)
+    task = ir.TaskIR(
+        name=str(spec.task), file=_file_of(spec), doc=str(spec.doc or ""), params=params,
+        enums=enums, types=types, objects=sym.objects, derived=sym.derived, actions=actions,
+        ground_actions=grounded, settle_rounds=rounds, settle=settle, observe=default_obs,
+        goal=goal, risk=risk, reward_goal=rewards[0], reward_risk=rewards[1],
+        reward_step=rewards[2], discount=discount, horizon=horizon, questions=questions,
+        constraints=constraints)
+    _summarize(task, sym, spec)
+    task.warnings = diag.warnings + _warnings(task, spec)
+    return task
+
+
+def _file_of(spec) -> str:
+    span = getattr(spec, "span", None)
+    return span.file if span else "<input>"
+
+
+def _prefs_params(prefs) -> dict:
+    return {str(k): (str(v), text.span_of(v, getattr(prefs, "span", None)))
+            for k, v in (prefs.params or {}).items()}
+
+
+def _check_requires(spec, typer: Typer, diag):
+    for req in spec.requires or []:
+        try:
+            ok = typer.constant(text.expression(req.check, req.span),
+                                Ctx("a requirement", state=False, time=False), BOOL)
+        except TaskError as err:
+            diag.error(err)
+            continue
+        if not ok:
+            diag.error(CheckError(str(req.message or "requirement does not hold"),
+                                  text.span_of(req.check, req.span),
+                                  "change the parameters (-p name=value)"))
+
+
+def _counters(spec, typer: Typer, diag):
+    ctx = Ctx("", state=False, time=False)
+    horizon = discount = None
+    questions = 0
+    try:
+        if spec.horizon is not None:
+            horizon = typer.constant(text.expression(spec.horizon, spec.span),
+                                     replace(ctx, where="the horizon"), INT)
+            if horizon < 1:
+                raise DomainError(f"the horizon must be at least 1, not {horizon}",
+                                  text.span_of(spec.horizon, spec.span))
+        raw = spec.discount if spec.discount is not None else 1.0
+        discount = float(typer.constant(text.expression(raw, spec.span),
+                                        replace(ctx, where="the discount"), FLOAT))
+        if not 0 < discount <= 1:
+            raise DomainError(f"the discount must be in (0, 1], not {discount}",
+                              text.span_of(raw, spec.span))
+        if spec.questions is not None:
+            questions = typer.constant(text.expression(spec.questions, spec.span),
+                                       replace(ctx, where="the question budget"), INT)
+            if questions < 0:
+                raise DomainError(f"the question budget cannot be negative ({questions})",
+                                  text.span_of(spec.questions, spec.span))
+    except TaskError as err:
+        diag.error(err)
+    return horizon, discount, questions
+
+
+def _type_all_derived(sym: Symbols, typer: Typer, diag):
+    """Type every derived expression, used or not, so mistakes in them surface."""
+    for name in sym.derived_sigs:
+        try:
+            typer.derive(name)
+        except TaskError as err:
+            diag.error(err)
+
+
+def _default_observe(spec, typer, diag):
+    if spec.observe is None:
+        return ()
+    try:
+        return channels(spec.observe, typer, Ctx("an observation", pre=True))
+    except TaskError as err:
+        diag.error(err)
+        return ()
+
+
+def _outcomes(spec, typer: Typer, diag):
+    goal, risks = None, []
+    ctx = Ctx("the goal", pre=True)
+    try:
+        if spec.goal is not None:
+            goal = typer.boolean(text.expression(spec.goal, spec.span), ctx)
+    except TaskError as err:
+        diag.error(err)
+    raw_risks = spec.risk if isinstance(spec.risk, list) else [spec.risk] if spec.risk else []
+    for r in raw_risks:
+        try:
+            risks.append(typer.boolean(text.expression(r, spec.span), replace(ctx, where="risk")))
+        except TaskError as err:
+            diag.error(err)
+    rewards = _rewards(spec, typer, diag)
+    return goal, tuple(risks), rewards
+
+
+def _rewards(spec, typer, diag):
+    reward = spec.reward
+    goal_r = risk_r = 0.0
+    step = None
+    if reward is None:
+        return goal_r, risk_r, step
+    ctx = Ctx("a reward", state=False, time=False)
+    try:
+        if reward.goal is not None:
+            goal_r = float(typer.constant(text.expression(reward.goal, reward.span), ctx, FLOAT))
+        if reward.risk is not None:
+            risk_r = float(typer.constant(text.expression(reward.risk, reward.span), ctx, FLOAT))
+        if reward.step is not None:
+            step = typer.expr(text.expression(reward.step, reward.span),
+                              Ctx("the step reward", pre=True), FLOAT)
+    except TaskError as err:
+        diag.error(err)
+    return goal_r, risk_r, step
+
+
+# ---------------------------------------------------------------- constraints
+
+
+def _constraints(spec, prefs, typer: Typer, diag) -> list[ir.Constraint]:
+    entries = list(spec.constraints or []) + list(getattr(prefs, "constraints", None) or [])
+    out = []
+    for i, c in enumerate(entries):
+        try:
+            out.append(_constraint(i, c, typer))
+        except TaskError as err:
+            diag.error(err)
+    return out
+
+
+def _constraint(i, c, typer: Typer) -> ir.Constraint:
+    name = str(c.name or f"constraint {i + 1}")
+    ctx = Ctx(f"the constraint '{name}'", pre=False)
+    if getattr(c, "holds", None) is not None:
+        expr = typer.boolean(text.expression(c.holds, c.span), ctx)
+    else:
+        expr = _thesis_form(c, typer, ctx)
+    if not _reads_dynamic(expr, typer.sym):
+        raise ConstraintError(f"the constraint '{name}' reads no dynamic property, so no "
+                              "action can change whether it holds", c.span,
+                              "constrain a dynamic property, e.g. level != 1")
+    scope, window = _scope(c, typer, name)
+    return ir.Constraint(name, expr, scope, window, c.span)
+
+
+def _thesis_form(c, typer: Typer, ctx: Ctx) -> ir.Expr:
+    """`for: all|exists, type: T, where: {static: value}, require: "dyn op value"`."""
+    span = c.span
+    var_name = "__obj"
+    tname = str(c.type)
+    if tname not in typer.sym.types:
+        raise UnknownNameError(f"unknown type '{tname}' in constraint",
+                               text.span_of(c.type, span), suggest(tname, typer.sym.types))
+    var = typer.sym.new_var(var_name, obj(tname), span)
+    inner = ctx.with_var(var)
+    selectors = []
+    decl_type = typer.sym.types[tname]
+    for prop, value in (c.where or {}).items():
+        decl = decl_type.prop(str(prop))
+        if decl is not None and decl.in_state:
+            raise ConstraintError(f"'{prop}' is not a static observable property; a "
+                                  "constraint selects its objects by static properties",
+                                  text.span_of(prop, span), "the thesis form: where: {color: yellow}")
+        node = ast.Compare(ast.Attr(ast.Name(var_name, span=text.span_of(prop, span)), str(prop),
+                                    span=text.span_of(prop, span)),
+                           ("==",), (text.expression(value, span),),
+                           span=text.span_of(prop, span))
+        selectors.append(typer.boolean(node, inner))
+    require = typer.boolean(_implicit(text.expression(c.require, span), var_name, decl_type),
+                            inner)
+    sel = None
+    for s in selectors:
+        sel = s if sel is None else ir.Logic(BOOL, span, "and", sel, s)
+    kind = "any" if str(c.for_) == "exists" else "all"
+    if sel is not None and kind == "all":
+        body = ir.Logic(BOOL, span, "implies", sel, require)
+    elif sel is not None:
+        body = ir.Logic(BOOL, span, "and", sel, require)
+    else:
+        body = require
+    return ir.Agg(BOOL, span, kind, ((var, ir.Source(type_name=tname)),), None, body, None)
+
+
+def _implicit(node, var_name, decl_type):
+    """In `require: level != 1`, bare property names belong to the chosen object."""
+    if isinstance(node, ast.Name) and decl_type.prop(node.id) is not None:
+        return ast.Attr(ast.Name(var_name, span=node.span), node.id, span=node.span)
+    if not is_dataclass(node):
+        return node
+    changes = {}
+    for f in fields(node):
+        value = getattr(node, f.name)
+        if is_dataclass(value):
+            changes[f.name] = _implicit(value, var_name, decl_type)
+        elif isinstance(value, tuple):
+            changes[f.name] = tuple(_implicit(v, var_name, decl_type) if is_dataclass(v) else v
+                                    for v in value)
+    return replace(node, **changes)
+
+
+def _scope(c, typer: Typer, name):
+    raw = c.scope if c.scope is not None else "always"
+    word = str(raw).strip()
+    if word in ("always", "end"):
+        return word, None
+    node = text.expression(raw, c.span)
+    if (isinstance(node, ast.Compare) and node.ops == ("in",) and isinstance(node.first, ast.Name)
+            and node.first.id == "t" and isinstance(node.rest[0], ast.Range)):
+        ctx = Ctx(f"the time window of '{name}'", state=False, time=False)
+        lo = typer.constant(node.rest[0].lo, ctx, INT)
+        hi = typer.constant(node.rest[0].hi, ctx, INT)
+        if lo > hi:
+            raise DomainError(f"empty time window {lo}..{hi} for constraint '{name}'", node.span)
+        return "window", (lo, hi)
+    raise ConstraintError(f"unknown scope '{word}' for constraint '{name}'",
+                          text.span_of(raw, c.span), "use always, end or `t in a..b`")
+
+
+def _reads_dynamic(expr, sym) -> bool:
+    if isinstance(expr, ir.Prop) and expr.state:
+        decl = sym.types[expr.type_name].prop(expr.prop)
+        return decl.dynamic
+    if isinstance(expr, (ir.Time,)):
+        return True
+    if isinstance(expr, ir.Call):
+        return _reads_dynamic(sym.derived[expr.name].body, sym)
+    return any(_reads_dynamic(c, sym) for c in children(expr))
+
+
+# ---------------------------------------------------------------- summary
+
+
+def _summarize(task: ir.TaskIR, sym: Symbols, spec):
+    slots = state_slots(sym)
+    if slots > MAX_STATE_SLOTS:
+        raise GroundingError(f"the state would need {slots:,} slots (limit {MAX_STATE_SLOTS:,})",
+                             getattr(spec, "span", None), "use fewer objects")
+    log10, biggest = state_space_log10(sym, task.horizon, task.questions)
+    task.stats = {
+        "n_objects": len(task.objects), "n_types": len(task.types),
+        "n_actions": len(task.ground_actions), "n_schemas": len(task.actions),
+        "n_obs": n_observations(task), "state_size": slots,
+        "hidden_configs": hidden_configs(sym), "state_space_log10": round(log10, 2),
+        "state_space_biggest_factor": biggest,
+    }
+
+
+def n_observations(task: ir.TaskIR) -> int:
+    return build_alphabet(task).size
+
+
+def _warnings(task: ir.TaskIR, spec) -> list:
+    return task_warnings(task, spec)

@@ -1,0 +1,146 @@
+"""Typing of effect statements (action effects and settle rules)."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from ipu.dsl import ast
+
+from . import ir, text
+from .errors import CheckError, EffectError, TypeMismatchError
+from .typecheck import Ctx, Typer
+from .types import FLOAT, INT
+
+
+class EffectTyper:
+    def __init__(self, typer: Typer):
+        self.typer = typer
+
+    def block(self, items, ctx: Ctx, fallback_span=None) -> tuple[ir.Stmt, ...]:
+        """A YAML list of effect items: strings or structured mappings."""
+        if items is None:
+            return ()
+        if not isinstance(items, list):
+            items = [items]
+        return tuple(self.item(item, ctx, fallback_span) for item in items)
+
+    def item(self, item, ctx, fallback_span) -> ir.Stmt:
+        if isinstance(item, str):
+            return self.stmt(text.statement(item, fallback_span), ctx)
+        span = getattr(item, "span", fallback_span)
+        if getattr(item, "every", None) is not None:
+            b = text.binding(item.every, span)
+            return self._every(b.var, b.source, b.cond, item.do, ctx, span, structured=True)
+        if getattr(item, "one_of", None) is not None:
+            branches = tuple((self._prob(br.p, ctx, span), self.block(br.do, ctx, span))
+                             for br in item.one_of)
+            return ir.OneOf(span, branches)
+        cond = self.typer.boolean(text.expression(item.if_, span), ctx)
+        return ir.If(span, cond, self.block(item.then, ctx, span),
+                     self.block(getattr(item, "else_", None), ctx, span))
+
+    def _prob(self, value, ctx, span):
+        return self.typer.expr(text.expression(value, span), ctx, FLOAT)
+
+    def stmt(self, node, ctx: Ctx) -> ir.Stmt:
+        method = getattr(self, "visit_" + type(node).__name__, None)
+        if method is None:
+            raise CheckError(f"{type(node).__name__} is not an effect", node.span)
+        return method(node, ctx)
+
+    def target(self, node, ctx) -> ir.Prop:
+        if not isinstance(node, ast.Attr):
+            raise EffectError("only object properties can be assigned (obj.prop = ...)",
+                              node.span, "parameters and names are constants")
+        prop = self.typer.expr(node, ctx)
+        if isinstance(prop, ir.Const) or not isinstance(prop, ir.Prop):
+            prop = self._unfolded(node, ctx)
+        decl = self.typer.sym.types[prop.type_name].prop(prop.prop)
+        if not decl.dynamic:
+            raise EffectError(f"cannot assign '{prop.prop}' of type {prop.type_name}: it is "
+                              "static, and static properties never change", node.span,
+                              f"declare '{prop.prop}' under dynamic: if actions change it")
+        return prop
+
+    def _unfolded(self, node, ctx):
+        """A property of a constant object folds to its value; assignments need the slot."""
+        base = self.typer.expr(node.obj, ctx)
+        decl = self.typer.sym.types[base.ty.name].prop(node.name)
+        return ir.Prop(decl.ty, node.span, base, base.ty.name, decl.name, decl.in_state)
+
+    def visit_Assign(self, n, ctx):
+        target = self.target(n.target, ctx)
+        value = self.typer.expr(n.value, ctx)
+        if target.ty == INT and value.ty == FLOAT:
+            raise TypeMismatchError(f"'{target.prop}' is an int, but this value is a float",
+                                    n.value.span, "use floor(), ceil() or round()")
+        value = self.typer.coerce(value, target.ty, n.value)
+        return ir.Assign(n.span, target, value)
+
+    def visit_Resample(self, n, ctx):
+        target = self.target(n.target, ctx)
+        if n.dist is None:
+            return ir.Resample(n.span, target, None)
+        pairs = []
+        for value, prob in n.dist:
+            v = self.typer.constant(value, ctx, target.ty)
+            pairs.append((int(v), self.typer.expr(prob, ctx, FLOAT)))
+        return ir.Resample(n.span, target, tuple(pairs))
+
+    def visit_Every(self, n, ctx):
+        return self._every(n.var, n.source, n.cond, n.body, ctx, n.span)
+
+    def _every(self, var, source, cond, body, ctx, span, structured=False):
+        v, src = self.typer.generator(var, source, ctx, span)
+        inner = ctx.with_var(v)
+        c = self.typer.boolean(cond, inner) if cond is not None else None
+        stmts = self.block(body, inner, span) if structured else \
+            tuple(self.stmt(s, inner) for s in _as_tuple(body))
+        return ir.Every(span, v, src, c, stmts)
+
+    def visit_If(self, n, ctx):
+        cond = self.typer.boolean(n.cond, ctx)
+        then = tuple(self.stmt(s, ctx) for s in _as_tuple(n.then))
+        other = tuple(self.stmt(s, ctx) for s in _as_tuple(n.other))
+        return ir.If(n.span, cond, then, other)
+
+    def visit_OneOf(self, n, ctx):
+        branches = tuple((self.typer.expr(p, ctx, FLOAT),
+                          tuple(self.stmt(s, ctx) for s in _as_tuple(body)))
+                         for p, body in n.branches)
+        return ir.OneOf(n.span, branches)
+
+
+def _as_tuple(x):
+    if x is None:
+        return ()
+    return tuple(x) if isinstance(x, (tuple, list)) else (x,)
+
+
+def effect_ctx(where: str, params: dict) -> Ctx:
+    return Ctx(where, state=True, pre=True, time=True, vars=params)
+
+
+def assigned_props(stmts) -> set[tuple[str, str]]:
+    """(type, property) pairs an effect list may assign, for warnings and analysis."""
+    out = set()
+    for s in stmts:
+        if isinstance(s, (ir.Assign, ir.Resample)):
+            out.add((s.target.type_name, s.target.prop))
+        for child in _sub_blocks(s):
+            out |= assigned_props(child)
+    return out
+
+
+def _sub_blocks(s):
+    if isinstance(s, ir.Every):
+        yield s.body
+    elif isinstance(s, ir.If):
+        yield s.then
+        yield s.other
+    elif isinstance(s, ir.OneOf):
+        for _, body in s.branches:
+            yield body
+
+
+__all__ = ["EffectTyper", "effect_ctx", "assigned_props", "replace"]
