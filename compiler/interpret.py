@@ -8,7 +8,7 @@ same numbers make the same choices.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from . import ir
 from .evaluate import Env, EvalError, bindings, evaluate, source_values
@@ -66,6 +66,19 @@ def noisy(true: int, n: int, accuracy: float) -> list[float]:
         return [1.0]
     wrong = (1.0 - accuracy) / (n - 1)
     return [accuracy if i == true else wrong for i in range(n)]
+
+
+def is_noisy(c: ir.Channel, oracle=None) -> bool:
+    """Whether a channel's value is drawn (one uniform) rather than computed.
+
+    An accuracy or reliability that folds to the constant 1 is no noise at all: such a
+    channel draws nothing, so a task with a truthful user stays deterministic.
+    """
+    if c.distribution is not None:
+        return True
+    prob = c.accuracy if c.accuracy is not None else (
+        oracle.reliability if oracle is not None else None)
+    return prob is not None and not (isinstance(prob, ir.Const) and prob.value == 1.0)
 
 
 def pick(probs: list[float], u: float) -> int:
@@ -223,30 +236,64 @@ class Interpreter:
 
     # ------------------------------------------------------------ observation, outcome
 
-    def channel_index(self, c: ir.Channel, env, draws) -> int:
-        """The observed value index of one channel (its length means no answer)."""
+    def channel_probs(self, c: ir.Channel, env, oracle=None) -> list[float]:
+        """Probability of each value index of a channel (the extra last: no answer)."""
+        n = len(c.values)
+        if c.distribution is not None and c.expr is None:
+            probs = [0.0] * n
+            for value, p in c.distribution:
+                probs[c.values.index(int(value.value))] += float(evaluate(p, env))
+        else:
+            true = c.values.index(int(evaluate(c.expr, env)))
+            probs = [1.0 if i == true else 0.0 for i in range(n)]
+            if c.accuracy is not None:
+                probs = noisy(true, n, float(evaluate(c.accuracy, env)))
+            if oracle is not None and oracle.reliability is not None:
+                probs = noisy(true, n, float(evaluate(oracle.reliability, env)))
+        if c.availability is not None:
+            q = float(evaluate(c.availability, env))
+            probs = [p * q for p in probs] + [1.0 - q]
+        return probs
+
+    def channel_index(self, c: ir.Channel, env, draws, oracle=None) -> int:
+        """The observed value index: availability, then the value, as separate draws."""
         if c.availability is not None:
             q = float(evaluate(c.availability, env))
             if draws.choose([q, 1.0 - q]) == 1:
                 return len(c.values)
-        if c.distribution is not None and c.expr is None:
-            probs = [float(evaluate(p, env)) for _, p in c.distribution]
-            return c.values.index(int(c.distribution[draws.choose(probs)][0].value))
-        true = c.values.index(int(evaluate(c.expr, env)))
-        if c.accuracy is None:
-            return true
-        return draws.choose(noisy(true, len(c.values), float(evaluate(c.accuracy, env))))
+            c = replace(c, availability=None)
+        probs = self.channel_probs(c, env, oracle)
+        if not is_noisy(c, oracle):
+            return probs.index(1.0)                   # a plain channel makes no draw
+        return draws.choose(probs)
 
     def observe(self, schema, action, cur, pre, draws) -> int:
         sig = self.alphabet.signature_of(schema.name)
         env = self.bind_args(self.env(cur, pre), action)
-        indices = [self.channel_index(c, env, draws) for c in sig.channels]
-        oracle = schema.oracle
-        if oracle is not None and oracle.reliability is not None and \
-                indices[0] < len(sig.channels[0].values):
-            p = float(evaluate(oracle.reliability, env))
-            indices[0] = draws.choose(noisy(indices[0], len(sig.channels[0].values), p))
-        return sig.encode(indices)
+        return sig.encode([self.channel_index(c, env, draws, schema.oracle)
+                           for c in sig.channels])
+
+    def obs_likelihood(self, s, a: int, s_next, o: int) -> float:
+        action = self.task.ground_actions[a]
+        schema = self.task.actions[action.schema]
+        sig = self.alphabet.signature_of(schema.name)
+        if not sig.offset <= o < sig.offset + sig.size:
+            return 0.0
+        env = self.bind_args(self.env(s_next, s), action)
+        prob = 1.0
+        for c, i in zip(sig.channels, sig.decode(o)):
+            prob *= self.channel_probs(c, env, schema.oracle)[i]
+        return prob
+
+    def sample_initial(self, u) -> list[int]:
+        """One state from the initial belief, one uniform number per slot."""
+        lay = self.layout
+        s = [0] * lay.size
+        for slot, (obj, prop) in enumerate(lay.slots):
+            prior = self.task.objects[obj].priors[prop]
+            s[slot] = prior[pick([p for _, p in prior], float(u[slot]))][0]
+        s[lay.questions] = self.task.questions
+        return s
 
     def outcome(self, schema, action, cur, pre) -> tuple[float, int]:
         env = self.bind_args(self.env(cur, pre), action)

@@ -53,12 +53,14 @@ _NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
 def expected(what: str, hint: str | None = None) -> PydanticCustomError:
     """The error for a value of the wrong kind; ``_explain`` words the message."""
-    return PydanticCustomError("ipu_expected", "expected {expected}", {"expected": what, "hint": hint})
+    context = {"expected": what, "hint": hint}
+    return PydanticCustomError("ipu_expected", "expected {expected}", context)
 
 
 def problem(message: str, hint: str | None = None, key: str | None = None) -> PydanticCustomError:
     """An error whose message is final; ``key`` makes it point at that key."""
-    return PydanticCustomError("ipu_message", "{message}", {"message": message, "hint": hint, "key": key})
+    context = {"message": message, "hint": hint, "key": key}
+    return PydanticCustomError("ipu_message", "{message}", context)
 
 
 def _scalar(kinds: tuple[str, ...], what: str, hint: str | None = None):
@@ -88,7 +90,8 @@ def _name(value):
 Str = _scalar(("str",), "text", hint="quote the value to make it text")
 Int = _scalar(("int",), "an integer")
 Num = _scalar(("int", "float"), "a number")
-Name = Annotated[Any, PlainValidator(_name), WithJsonSchema({"type": "string", "pattern": f"^{_NAME.pattern}$"})]
+_NAME_JSON = {"type": "string", "pattern": f"^{_NAME.pattern}$"}
+Name = Annotated[Any, PlainValidator(_name), WithJsonSchema(_NAME_JSON)]
 # Formulas, stored raw: LocStr for text, LocInt/LocFloat/bool for YAML literals.
 Expr = _scalar(("str", "int", "float", "bool"), "a value or an expression")
 IntExpr = _scalar(("str", "int"), "an integer or an expression")
@@ -147,7 +150,9 @@ def _shape(value) -> str | None:
 class Spec(BaseModel):
     """A mapping of the task file. ``span`` is where the mapping is."""
 
-    model_config = ConfigDict(extra="forbid", arbitrary_types_allowed=True, use_attribute_docstrings=True)
+    model_config = ConfigDict(
+        extra="forbid", arbitrary_types_allowed=True, use_attribute_docstrings=True
+    )
     _span: Span | None = PrivateAttr(default=None)
     _what: ClassVar[str] = "a mapping"
     _hint: ClassVar[str | None] = None
@@ -230,7 +235,9 @@ class PropertySpec(Spec):
 
 
 PropertyEntry = _tagged(
-    lambda v: "<type>" if isinstance(v, str) else {"list": "<enum>", "mapping": "<spec>"}.get(_shape(v)),
+    lambda v: "<type>" if isinstance(v, str) else {"list": "<enum>", "mapping": "<spec>"}.get(
+        _shape(v)
+    ),
     {"<type>": Str, "<enum>": EnumValues, "<spec>": PropertySpec},
     "a type such as 'int in 0..3', a list of values, or a mapping {type, doc, default, prior}",
     hint="a constant is a typed property with a default, e.g. 'mass: float = 1.0'",
@@ -369,7 +376,12 @@ class _JoinedPairJson:
 Effect = Annotated[
     _tagged(
         _effect_kind,
-        {"<statement>": Statement, "<if>": IfEffect, "<every>": EveryEffect, "<one of>": OneOfEffect},
+        {
+            "<statement>": Statement,
+            "<if>": IfEffect,
+            "<every>": EveryEffect,
+            "<one of>": OneOfEffect,
+        },
         "a statement, or a mapping with 'if', 'every' or 'one of'",
         hint="write a statement as text, e.g. 'b.x = x'; quote it if it contains ': '",
     ),
@@ -394,7 +406,9 @@ class DistributionObservation(Spec):
 
 
 def _observation_kind(value) -> str | None:
-    if isinstance(value, DistributionObservation) or (isinstance(value, dict) and "distribution" in value):
+    if isinstance(value, DistributionObservation) or (
+        isinstance(value, dict) and "distribution" in value
+    ):
         return "<distribution>"
     return {"scalar": "<expr>", "mapping": "<noisy>"}.get(_shape(value))
 
@@ -515,7 +529,8 @@ Constraint = _tagged(
     _constraint_kind,
     {"<holds>": HoldsConstraint, "<for>": ForConstraint},
     "a mapping with 'holds', or with 'for', 'type' and 'require'",
-    hint="e.g. {holds: all(b.level >= 0 for b in box)} or {for: all, type: box, require: level != 1}",
+    hint="e.g. {holds: all(b.level >= 0 for b in box)} "
+    "or {for: all, type: box, require: level != 1}",
 )
 
 
@@ -629,9 +644,11 @@ def _read(path: str | Path) -> str:
     try:
         raw = Path(path).read_bytes()
     except FileNotFoundError:
-        raise DslError(f"no such file: {name}", hint="check the path; task files usually live in tasks/") from None
+        hint = "check the path; task files usually live in tasks/"
+        raise DslError(f"no such file: {name}", hint=hint) from None
     except IsADirectoryError:
-        raise DslError(f"{name} is a directory, not a file", hint="give the path of a .yaml file") from None
+        hint = "give the path of a .yaml file"
+        raise DslError(f"{name} is a directory, not a file", hint=hint) from None
     except OSError as exc:
         raise DslError(f"cannot read {name}: {exc.strerror or exc}") from None
     try:
@@ -724,7 +741,10 @@ def _wrong_value(root: LocDict, loc: tuple, kind: str, error: dict, label: str) 
         if key and isinstance(node, LocDict) and key in node.key_spans:
             span = node.key_spans[key]
         return SchemaError(ctx["message"], span, ctx.get("hint"))
-    what = (ctx.get("expected") or error["msg"]) if kind == "ipu_expected" else _BUILTIN_KINDS.get(kind)
+    if kind == "ipu_expected":
+        what = ctx.get("expected") or error["msg"]  # a union's error carries it as its message
+    else:
+        what = _BUILTIN_KINDS.get(kind)
     if what:
         hint = ctx.get("hint") or _SHAPE_HINTS.get(what)
         return SchemaError(_wrong_kind(loc, what, error["input"], label), span, hint)
@@ -787,7 +807,8 @@ def _what(loc: tuple, label: str) -> str:
         return f"key '{loc[-2]}'"
     if len(loc) == 2 and loc[0] in _NOUNS:
         entry = loc[1]
-        return f"{_NOUNS[loc[0]]} {entry + 1}" if isinstance(entry, int) else f"{_NOUNS[loc[0]]} '{entry}'"
+        noun = _NOUNS[loc[0]]
+        return f"{noun} {entry + 1}" if isinstance(entry, int) else f"{noun} '{entry}'"
     if len(loc) == 3 and loc[:2] == ("settle", "rules") and isinstance(loc[2], int):
         return f"settle rule {loc[2] + 1}"
     if isinstance(loc[-1], int):

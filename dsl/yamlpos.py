@@ -150,45 +150,52 @@ def _normalise(text: str) -> str:
 
 
 def _precheck(text: str, filename: str) -> None:
-    src = _Source(text, filename)
     bad = _NON_PRINTABLE.search(text)
     if bad:
         code = ord(bad.group())
         what = "a lone surrogate" if 0xD800 <= code <= 0xDFFF else "a control character"
         raise YamlError(
             f"invalid character U+{code:04X} ({what})",
-            src.span(bad.start(), bad.start() + 1),
+            _Source(text, filename).span(bad.start(), bad.start() + 1),
             hint="remove it; a YAML file may contain only printable characters",
         )
+    # Also a tab inside a block scalar's indentation: rare, and the hint still fits.
     tab = _TAB_INDENT.search(text)
     if tab:
         at = tab.end() - 1
         raise YamlError(
             "tab character in indentation",
-            src.span(at, at + 1),
+            _Source(text, filename).span(at, at + 1),
             hint="indent with spaces; YAML does not allow tabs",
         )
 
 
 def _load(text: str, filename: str, loader_cls) -> LocDict:
     src = _Source(text, filename)
-    loader = None
+    loader = _guarded(src, loader_cls, text)
     try:
-        loader = loader_cls(text)
-        return _Builder(src).run(loader)
-    except YamlError:
-        raise
+        return _Builder(src).run(_events(loader, src))
+    finally:
+        loader.dispose()
+
+
+def _events(loader, src: _Source):
+    while _guarded(src, loader.check_event):
+        yield _guarded(src, loader.get_event)
+
+
+def _guarded(src: _Source, call, *args):
+    """Call into the YAML parser; whatever it raises becomes a ``YamlError``."""
+    try:
+        return call(*args)
     except yaml.MarkedYAMLError as exc:
         raise _syntax_error(exc, src) from None
-    except Exception as exc:  # the parser must never leak its own exceptions
+    except Exception as exc:  # e.g. a reader or encoding error: never leak it
         raise YamlError(
             f"invalid YAML: {exc}".splitlines()[0],
-            Span.point(filename, 1, 1),
+            Span.point(src.file, 1, 1),
             hint="the file could not be read as YAML",
         ) from None
-    finally:
-        if loader is not None:
-            loader.dispose()
 
 
 class _Source:
@@ -237,9 +244,9 @@ class _Builder:
         self.root = None
         self.documents = 0
 
-    def run(self, loader) -> LocDict:
-        while loader.check_event():
-            self.on_event(loader.get_event())
+    def run(self, events) -> LocDict:
+        for event in events:
+            self.on_event(event)
         return self.finish()
 
     def on_event(self, ev) -> None:
@@ -404,7 +411,9 @@ def _resolve(ev, span: Span):
         return LocInt(_to_int(text), span)
     if kind == "float" and (_FLOAT.fullmatch(text) or text in _SPECIAL_FLOAT):
         return LocFloat(_SPECIAL_FLOAT[text] if text in _SPECIAL_FLOAT else float(text), span)
-    raise YamlError(f"'{text}' is not a valid !!{kind}", span, hint="remove the tag or fix the value")
+    raise YamlError(
+        f"'{text}' is not a valid !!{kind}", span, hint="remove the tag or fix the value"
+    )
 
 
 def _implicit_kind(text: str) -> str:
@@ -432,13 +441,14 @@ def _origin(src: _Source, ev, start: int, end: int) -> Origin:
     value, style = ev.value, ev.style or ""
     raw = src.text[start:end]
     line, col = src.pos(start)
+    quoted = style in ("'", '"')
     if not style and raw == value:
         return Origin(src.file, line, col)
-    if style in ("'", '"') and raw[1:-1] == value and "\n" not in raw:
-        return Origin(src.file, line, col + 1)
+    if not value or (quoted and raw[1:-1] == value and "\n" not in raw):
+        return Origin(src.file, line, col + quoted)
     indices = _align(value, _atoms(src.text, start, ev.end_mark.index, style, value))
     if indices is None:
-        return Origin(src.file, line, col + (1 if style in ("'", '"') else 0))  # best effort
+        return Origin(src.file, line, col + quoted)  # best effort: where the scalar starts
     return Origin(src.file, line, col, tuple(src.pos(i) for i in indices))
 
 
@@ -532,18 +542,19 @@ def _align(value: str, atoms: list[tuple[str, int, bool]]) -> list[int] | None:
             return None
         out.append(atoms[j][1])
         j += 1
-    out.append(out[-1] + 1 if out else (atoms[0][1] if atoms else 0))
+    out.append(out[-1] + 1)
     return out
 
 
 # --- syntax errors ----------------------------------------------------------------
 
+_INDENTATION = "check the indentation: this line does not line up with the ones above"
 _SYNTAX_HINTS = (
     ("mapping values are not allowed",
      "a value that contains ': ' must be quoted, e.g. \"move(b: box, x: int)\":"),
     ("could not find expected ':'", "a key needs ': ' after it; check this line and the one above"),
-    ("expected <block end>", "check the indentation: this line does not line up with the ones above"),
-    ("did not find expected key", "check the indentation: this line does not line up with the ones above"),
+    ("expected <block end>", _INDENTATION),
+    ("did not find expected key", _INDENTATION),
     ("expected ',' or ']'", "close the list with ']' and separate its items with ','"),
     ("expected ',' or '}'", "close the mapping with '}' and separate its entries with ','"),
     ("'\\t' that cannot start", "use spaces instead of tabs; YAML does not allow tabs here"),
@@ -557,7 +568,8 @@ def _syntax_error(exc: yaml.MarkedYAMLError, src: _Source) -> YamlError:
     if exc.context_mark and mark.index >= len(src.text.rstrip()):
         mark = exc.context_mark  # "unexpected end of stream": point at what is unclosed
     problem = exc.problem or exc.context or "unreadable YAML"
-    span = Span.point(src.file, mark.line + 1, mark.column + 1) if mark else Span.point(src.file, 1, 1)
+    line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
+    span = Span.point(src.file, line, col)
     err = YamlError(f"invalid YAML: {problem}", span, hint=_syntax_hint(exc))
     err.from_parser = True
     return err

@@ -1,0 +1,263 @@
+"""The numba passes of policy graph improvement: forward, rollout, layer improvement.
+
+Kernels of the task's Model (``step``, ``legal``, ``constraint``) are passed in as
+first-class njit functions, so this module knows nothing about any task.
+Objectives: 0 reward; 1 constraint first, reward to break ties (lexicographic, with
+the constraint value discounted so that finishing early wins); 2 the thesis' rule
+(constraint value alone where some choice has one, else reward).
+"""
+
+import numpy as np
+from numba import njit
+
+from .rng import uniform
+
+RUNNING, GOAL = 0, 1
+REWARD, LEXICOGRAPHIC, THESIS = 0, 1, 2
+
+
+@njit(cache=True)
+def _draw(u, seed, particle, depth):
+    for j in range(u.shape[0]):
+        u[j] = uniform(seed, particle, depth, j)
+
+
+@njit(cache=True)
+def forward(step, legal, S0, action, nxt, periodic, periods, gamma, seed, n_u):
+    """Push the particles through the graph; every visit of a node is stored with the
+    weight (1/B) * gamma^t, so a node's belief covers all periods of a periodic graph."""
+    N, M = action.shape
+    B, D = S0.shape
+    cap = B * periods
+    states = np.zeros((N, cap, D), np.int32)
+    node = np.full((N, cap), -1, np.int32)
+    weight = np.zeros((N, cap))
+    count = np.zeros(N, np.int64)
+    cur = S0.copy()
+    out = np.empty(D, np.int32)
+    u = np.empty(max(n_u, 1))
+    q = np.zeros(B, np.int32)
+    alive = np.ones(B, np.bool_)
+    disc = np.ones(B)
+    t = 0
+    for _ in range(periods):
+        for l in range(N):
+            for i in range(B):
+                if not alive[i]:
+                    continue
+                k = count[l]
+                states[l, k] = cur[i]
+                node[l, k] = q[i]
+                weight[l, k] = disc[i] / B
+                count[l] += 1
+                if l == N - 1 and not periodic:
+                    alive[i] = False
+                    continue
+                a = action[l, q[i]]
+                if not legal(cur[i], a):
+                    alive[i] = False
+                    continue
+                _draw(u, seed, i, t)
+                obs, r, status = step(cur[i], a, out, u)
+                cur[i] = out
+                if status != RUNNING:
+                    alive[i] = False
+                    continue
+                q[i] = nxt[l, q[i], obs]
+                disc[i] *= gamma
+            t += 1
+        if not periodic:
+            break
+    return states, node, weight, count
+
+
+@njit(cache=True)
+def rollout(step, legal, constraint, action, nxt, layer, q, s, seed, particle, depth,
+            gamma, periodic, max_steps, n_u, has_goal):
+    """Discounted return of following the graph from node (layer, q) in state s, and
+    the particle's constraint value: 1 (times gamma^steps until the goal) when every
+    constraint holds on the way and, if the task has a goal, the goal is reached."""
+    N = action.shape[0]
+    cur = s.copy()
+    out = np.empty(s.shape[0], np.int32)
+    u = np.empty(max(n_u, 1))
+    value, g, ok = 0.0, 1.0, True
+    for k in range(max_steps):
+        a = action[layer, q]
+        if not legal(cur, a):
+            return value, 0.0
+        _draw(u, seed, particle, depth + k)
+        obs, r, status = step(cur, a, out, u)
+        value += g * r
+        g *= gamma
+        cur[:] = out
+        if not constraint(cur, depth + k + 1):
+            ok = False
+        if status != RUNNING:
+            done = status == GOAL or not has_goal
+            return value, (g if ok and done else 0.0)
+        layer += 1
+        if layer == N:
+            if not periodic:
+                return value, (0.0 if has_goal or not ok else g)
+            layer = 0
+        q = nxt[layer - 1 if layer > 0 else N - 1, q, obs]
+    return value, (0.0 if has_goal or not ok else g)
+
+
+@njit(cache=True)
+def state_key(layer, q, s):
+    """64-bit FNV-1a hash of (layer, node, state): the memo key of a deterministic model."""
+    h = np.uint64(14695981039346656037)
+    prime = np.uint64(1099511628211)
+    h = (h ^ np.uint64(layer)) * prime
+    h = (h ^ np.uint64(q)) * prime
+    for x in s:
+        h = (h ^ np.uint64(np.uint32(x))) * prime
+    return np.int64(h)
+
+
+@njit(cache=True)
+def evaluate(step, legal, constraint, action, nxt, layer, q, s, seed, particle, depth,
+             gamma, periodic, max_steps, n_u, has_goal, memo):
+    """``rollout``, remembered per (layer, node, state) when the model is deterministic
+    (``n_u == 0``): the future from a node then depends on the state alone. Within one
+    backward pass the layers after the one being improved do not change, so the memo is
+    valid until the pass ends (the caller empties it)."""
+    if n_u > 0 or periodic:
+        return rollout(step, legal, constraint, action, nxt, layer, q, s, seed, particle,
+                       depth, gamma, periodic, max_steps, n_u, has_goal)
+    key = state_key(layer, q, s)
+    if key in memo:
+        hit = memo[key]
+        return hit[0], hit[1]
+    v, c = rollout(step, legal, constraint, action, nxt, layer, q, s, seed, particle, depth,
+                   gamma, periodic, max_steps - 0, n_u, has_goal)
+    memo[key] = (v, c)
+    return v, c
+
+
+@njit(cache=True)
+def _better(c1, v1, c2, v2, objective, use_c):
+    """Is (c1, v1) a better choice than (c2, v2) under the objective?"""
+    eps = 1e-12
+    if objective == LEXICOGRAPHIC:
+        if c1 > c2 + eps:
+            return True
+        if c1 < c2 - eps:
+            return False
+        return v1 > v2 + eps
+    if objective == THESIS and use_c:
+        return c1 > c2 + eps
+    return v1 > v2 + eps
+
+
+@njit(cache=True)
+def improve_node(step, legal, constraint, states, weight, layer, q, action, nxt,
+                 gamma, periodic, max_steps, seed, n_u, n_obs, n_actions, has_goal,
+                 objective, memo):
+    """Best action and best next node per observation for one node's particles.
+
+    Returns (changed, value, cvalue). The incumbent is evaluated with the same random
+    numbers as every candidate, and kept unless a candidate is strictly better.
+    """
+    N, M = action.shape
+    n, D = states.shape
+    succ = layer + 1 if layer + 1 < N else (0 if periodic else -1)
+    out = np.empty(D, np.int32)
+    u = np.empty(max(n_u, 1))
+    best_a, best_v, best_c = -1, -1e300, -1.0
+    best_edges = nxt[layer, q].copy()
+    inc_a = action[layer, q]
+    obs_k = np.empty(n, np.int64)
+    run_k = np.empty(n, np.bool_)
+    val_k = np.empty((n, M))
+    con_k = np.empty((n, M))
+    imm = np.empty(n)
+    imm_c = np.empty(n)
+    for pass_ in range(2):               # 0: the incumbent, 1: every other candidate
+        for a in range(n_actions):
+            if (pass_ == 0) != (a == inc_a):
+                continue
+            if not _legal_all(legal, states, a):
+                continue
+            for j in range(n):
+                _draw(u, seed, j, layer)
+                obs, r, status = step(states[j], a, out, u)
+                imm[j] = r
+                obs_k[j] = obs
+                ok = constraint(out, layer + 1)
+                run_k[j] = status == RUNNING and succ >= 0
+                if status != RUNNING:
+                    done = status == GOAL or not has_goal
+                    imm_c[j] = gamma if ok and done else 0.0
+                elif succ < 0:
+                    imm_c[j] = 0.0 if has_goal or not ok else gamma
+                else:
+                    imm_c[j] = 1.0 if ok else 0.0
+                if run_k[j]:
+                    for q2 in range(M):
+                        v, c = evaluate(step, legal, constraint, action, nxt, succ, q2, out,
+                                        seed, j, layer + 1, gamma, periodic, max_steps, n_u,
+                                        has_goal, memo)
+                        val_k[j, q2] = v
+                        con_k[j, q2] = c * gamma * imm_c[j]
+            edges, v_sum, c_sum = _choose_edges(weight, obs_k, run_k, val_k,
+                                                con_k, imm, imm_c, nxt[layer, q], n_obs,
+                                                gamma, objective)
+            if best_a < 0 or _better(c_sum, v_sum, best_c, best_v, objective,
+                                     c_sum > 0 or best_c > 0):
+                best_a, best_v, best_c = a, v_sum, c_sum
+                best_edges[:] = edges
+    if best_a < 0:
+        return False, 0.0, 0.0
+    changed = best_a != inc_a or not np.array_equal(best_edges, nxt[layer, q])
+    action[layer, q] = best_a
+    nxt[layer, q] = best_edges
+    return changed, best_v, best_c
+
+
+@njit(cache=True)
+def _legal_all(legal, states, a):
+    for j in range(states.shape[0]):
+        if not legal(states[j], a):
+            return False
+    return True
+
+
+@njit(cache=True)
+def _choose_edges(weight, obs_k, run_k, val_k, con_k, imm, imm_c, current, n_obs, gamma,
+                  objective):
+    """Per observation, the next node with the best weighted future; then the totals."""
+    M = val_k.shape[1]
+    vs = np.zeros((n_obs, M))
+    cs = np.zeros((n_obs, M))
+    seen = np.zeros(n_obs, np.bool_)
+    v_sum, c_sum = 0.0, 0.0
+    for j in range(weight.shape[0]):
+        w = weight[j]
+        v_sum += w * imm[j]
+        if run_k[j]:
+            o = obs_k[j]
+            seen[o] = True
+            for q2 in range(M):
+                vs[o, q2] += w * val_k[j, q2]
+                cs[o, q2] += w * con_k[j, q2]
+        else:
+            c_sum += w * imm_c[j]
+    edges = current.copy()
+    for o in range(n_obs):
+        if not seen[o]:
+            continue
+        use_c = False
+        for q2 in range(M):
+            if cs[o, q2] > 0:
+                use_c = True
+        best = current[o]
+        for q2 in range(M):
+            if _better(cs[o, q2], vs[o, q2], cs[o, best], vs[o, best], objective, use_c):
+                best = q2
+        edges[o] = best
+        v_sum += gamma * vs[o, best]
+        c_sum += cs[o, best]
+    return edges, v_sum, c_sum

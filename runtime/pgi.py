@@ -1,0 +1,221 @@
+"""Policy graph improvement (PGI) and constrained PGI over any compiled Model.
+
+See docs/internals.md and the design in pgi.md: a graph of N layers x M nodes is
+improved by alternating a forward pass (particles pushed through the graph) and a
+backward pass (per node, the best action and best next node per observation, from the
+last layer to the first).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import types
+from numba.typed import Dict
+
+from . import passes
+from .graph import PolicyGraph
+
+OBJECTIVES = {"reward": passes.REWARD, "constraint": passes.LEXICOGRAPHIC,
+              "thesis": passes.THESIS}
+
+
+class SettingsError(ValueError):
+    """Impossible solver settings (the CLI reports them as bad input)."""
+
+
+@dataclass
+class PGISettings:
+    length: int = 15
+    width: int = 15
+    particles: int = 1000
+    iterations: int = 30
+    seed: int = 0
+    epsilon: float = 1e-6            # converged when the value gains less than this ...
+    patience: int = 3                # ... for this many iterations in a row
+    periodic: bool | None = None     # None: periodic when the task has neither goal nor horizon
+    periods: int = 0                 # forward periods of a periodic graph (0: from gamma)
+    objective: str = "reward"        # reward | constraint | thesis
+    fallback_after: int = 3          # constraint objective: iterations with no feasible root
+
+    def validate(self) -> None:
+        for name in ("length", "width", "particles", "iterations"):
+            if getattr(self, name) < 1:
+                raise SettingsError(f"{name} must be at least 1, not {getattr(self, name)}")
+        if self.objective not in OBJECTIVES:
+            raise SettingsError(f"unknown objective '{self.objective}'; use "
+                                + ", ".join(OBJECTIVES))
+
+
+@dataclass
+class PlanResult:
+    graph: PolicyGraph
+    value: float
+    constraint_value: float
+    iterations: int
+    converged: bool
+    plan_s: float
+    history: list = field(default_factory=list)      # (iteration, value, cvalue, changed)
+    fell_back: bool = False                          # constraints unsatisfiable: reward used
+
+
+def plan_pgi(model, settings: PGISettings, progress=None) -> PlanResult:
+    """Improve a policy graph for ``model``; ``progress(it, value, cvalue, elapsed)``."""
+    settings.validate()
+    start = time.perf_counter()
+    periodic = _periodic(model, settings)
+    gamma = float(model.discount)
+    periods = settings.periods or (_periods_for(gamma, settings.length) if periodic else 1)
+    max_steps = _horizon_for(gamma) if periodic else settings.length
+    S0 = model.sample_initial(settings.particles, settings.seed)
+    rng = np.random.default_rng(settings.seed)
+    graph = initial_graph(model, S0, settings, periodic, rng)
+    objective = OBJECTIVES[settings.objective]
+    best, best_key, history, stall, infeasible, fell_back = graph.copy(), None, [], 0, 0, False
+    k = model.kernels
+    has_goal = bool(getattr(model, "has_goal", True))
+    converged = False
+    for it in range(1, settings.iterations + 1):
+        seed = settings.seed * 1_000_003 + it
+        fwd = passes.forward(k.step, k.legal, S0, graph.action, graph.next, periodic, periods,
+                             gamma, seed, model.n_uniforms)
+        changed, value, cvalue = _backward(model, graph, fwd, periodic, max_steps, gamma,
+                                           seed, has_goal, objective, rng, settings.particles)
+        history.append((it, value, cvalue, changed))
+        key = (cvalue, value) if objective != passes.REWARD else (0.0, value)
+        if best_key is None or key > best_key:
+            best, best_key = graph.copy(), key
+        if progress:
+            progress(it, value, cvalue, time.perf_counter() - start)
+        if objective != passes.REWARD and cvalue <= 0:
+            infeasible += 1
+            if infeasible >= settings.fallback_after:
+                objective, fell_back, best_key = passes.REWARD, True, None
+                continue
+        gain = value - history[-2][1] if len(history) > 1 else np.inf
+        stall = stall + 1 if abs(gain) < settings.epsilon else 0
+        if changed == 0 or stall >= settings.patience:
+            converged = True
+            break
+    value, cvalue = best_key[1], best_key[0]
+    return PlanResult(best, value, cvalue, len(history), converged,
+                      time.perf_counter() - start, history, fell_back)
+
+
+def _periodic(model, settings) -> bool:
+    if settings.periodic is not None:
+        return settings.periodic
+    return not getattr(model, "has_goal", True) and model.horizon is None
+
+
+def _horizon_for(gamma: float, weight: float = 1e-2) -> int:
+    """Steps after which the discount weighs less than ``weight`` (at most 1000)."""
+    if gamma >= 1:
+        return 1000
+    return int(min(np.ceil(np.log(weight) / np.log(gamma)), 1000))
+
+
+def _periods_for(gamma: float, length: int) -> int:
+    """Forward periods covering the evaluation horizon of a periodic graph."""
+    return max(1, int(np.ceil(_horizon_for(gamma) / length)))
+
+
+# ---------------------------------------------------------------- initial graph
+
+
+def initial_graph(model, S0, settings: PGISettings, periodic: bool, rng) -> PolicyGraph:
+    """A graph built forward: each node takes a random action legal for all of its
+    particles, and each observation its particles produce gets a node of its own."""
+    N, M, O = settings.length, settings.width, model.n_obs
+    action = rng.integers(0, model.n_actions, size=(N, M)).astype(np.int32)
+    nxt = rng.integers(0, M, size=(N, M, O)).astype(np.int32)
+    members = {0: list(range(S0.shape[0]))}
+    states = S0.copy()
+    k = model.kernels
+    u = np.zeros(max(model.n_uniforms, 1))
+    out = np.empty(S0.shape[1], np.int32)
+    for layer in range(N):
+        following: dict[int, list[int]] = {}
+        for q, idx in members.items():
+            legal = [a for a in range(model.n_actions)
+                     if all(k.legal(states[i], a) for i in idx)]
+            if not legal:
+                continue
+            action[layer, q] = legal[rng.integers(len(legal))]
+            by_obs: dict[int, list[int]] = {}
+            for i in idx:
+                u[:] = rng.random(u.shape[0])
+                obs, _, status = k.step(states[i], action[layer, q], out, u)
+                states[i] = out
+                if status == 0:
+                    by_obs.setdefault(int(obs), []).append(i)
+            for o, group in sorted(by_obs.items(), key=lambda kv: -len(kv[1])):
+                target = len(following) if len(following) < M else int(rng.integers(M))
+                nxt[layer, q, o] = target
+                following.setdefault(target, []).extend(group)
+        members = following
+        if not members:
+            break
+    return PolicyGraph(action, nxt, np.zeros((N, M)), np.zeros((N, M)), periodic)
+
+
+# ---------------------------------------------------------------- backward pass
+
+
+def _backward(model, graph, fwd, periodic, max_steps, gamma, seed, has_goal, objective, rng,
+              cap):
+    states, node, weight, count = fwd
+    k = model.kernels
+    N, M = graph.action.shape
+    changed, root_v, root_c = 0, 0.0, 0.0
+    memo = Dict.empty(key_type=types.int64, value_type=types.UniTuple(types.float64, 2))
+    for layer in range(N - 1, -1, -1):
+        n = int(count[layer])
+        for q in range(M):
+            members = np.nonzero(node[layer, :n] == q)[0]
+            total = float(weight[layer, members].sum())
+            graph.reach[layer, q] = total
+            if members.size == 0:
+                continue
+            S, W = node_belief(states[layer, members], weight[layer, members],
+                               model.n_uniforms == 0, cap, rng)
+            did, v, c = passes.improve_node(
+                k.step, k.legal, k.constraint, S, W, layer, q,
+                graph.action, graph.next, gamma, periodic, max_steps, seed, model.n_uniforms,
+                model.n_obs, model.n_actions, has_goal, objective, memo)
+            changed += int(did)
+            graph.value[layer, q] = v / total if total > 0 else 0.0
+            if layer == 0 and q == 0:
+                root_v, root_c = v / total, c / total
+        _free_duplicates(graph, layer, rng)
+    return changed, root_v, root_c
+
+
+def node_belief(S, W, deterministic: bool, cap: int, rng):
+    """The particles a node is improved on: identical states merged (exact when the
+    model is deterministic, since equal states then have equal futures), otherwise at
+    most ``cap`` particles resampled in proportion to their weights."""
+    if deterministic:
+        unique, inverse = np.unique(S, axis=0, return_inverse=True)
+        merged = np.zeros(unique.shape[0])
+        np.add.at(merged, inverse.reshape(-1), W)
+        return np.ascontiguousarray(unique, dtype=np.int32), merged
+    if S.shape[0] <= cap:
+        return np.ascontiguousarray(S), np.ascontiguousarray(W)
+    total = W.sum()
+    picks = np.searchsorted(np.cumsum(W), (rng.random() + np.arange(cap)) * total / cap)
+    picks = np.minimum(picks, S.shape[0] - 1)
+    return np.ascontiguousarray(S[picks]), np.full(cap, total / cap)
+
+
+def _free_duplicates(graph: PolicyGraph, layer: int, rng) -> None:
+    """A node that repeats another node's action and edges adds nothing; give it a
+    random edge set so that later iterations can make it useful."""
+    seen = {}
+    for q in range(graph.width):
+        key = (int(graph.action[layer, q]), graph.next[layer, q].tobytes())
+        if key in seen and graph.reach[layer, q] == 0:
+            graph.next[layer, q] = rng.integers(0, graph.width, size=graph.next.shape[2])
+        seen.setdefault(key, q)
