@@ -1,7 +1,10 @@
-"""The numba passes of policy graph improvement: forward, rollout, layer improvement.
+"""The numba passes of planning: forward, rollout, node improvement, episodes.
 
-Kernels of the task's Model (``step``, ``legal``, ``constraint``) are passed in as
-first-class njit functions, so this module knows nothing about any task.
+This file is a template: ``runtime/planner.py`` compiles a copy of it per task, next
+to the task's cached kernels, with the Model's ``step``, ``legal`` and ``constraint``
+bound as module globals. (numba cannot cache a function that receives other jitted
+functions as arguments, so passing the kernels in would recompile every run.) The
+passes therefore know nothing about any task but those three names.
 Objectives: 0 reward; 1 constraint first, reward to break ties (lexicographic, with
 the constraint value discounted so that finishing early wins); 2 the thesis' rule
 (constraint value alone where some choice has one, else reward).
@@ -10,7 +13,7 @@ the constraint value discounted so that finishing early wins); 2 the thesis' rul
 import numpy as np
 from numba import njit
 
-from .rng import uniform
+from ipu.runtime.rng import uniform
 
 RUNNING, GOAL = 0, 1
 REWARD, LEXICOGRAPHIC, THESIS = 0, 1, 2
@@ -23,7 +26,7 @@ def _draw(u, seed, particle, depth):
 
 
 @njit(cache=True)
-def forward(step, legal, S0, action, nxt, periodic, periods, gamma, seed, n_u):
+def forward(S0, action, nxt, periodic, periods, gamma, seed, n_u):
     """Push the particles through the graph; every visit of a node is stored with the
     weight (1/B) * gamma^t, so a node's belief covers all periods of a periodic graph."""
     N, M = action.shape
@@ -72,7 +75,7 @@ def forward(step, legal, S0, action, nxt, periodic, periods, gamma, seed, n_u):
 
 
 @njit(cache=True)
-def rollout(step, legal, constraint, action, nxt, layer, q, s, seed, particle, depth,
+def rollout(action, nxt, layer, q, s, seed, particle, depth,
             gamma, periodic, max_steps, n_u, has_goal):
     """Discounted return of following the graph from node (layer, q) in state s, and
     the particle's constraint value: 1 (times gamma^steps until the goal) when every
@@ -118,21 +121,21 @@ def state_key(layer, q, s):
 
 
 @njit(cache=True)
-def evaluate(step, legal, constraint, action, nxt, layer, q, s, seed, particle, depth,
+def evaluate(action, nxt, layer, q, s, seed, particle, depth,
              gamma, periodic, max_steps, n_u, has_goal, memo):
     """``rollout``, remembered per (layer, node, state) when the model is deterministic
     (``n_u == 0``): the future from a node then depends on the state alone. Within one
     backward pass the layers after the one being improved do not change, so the memo is
     valid until the pass ends (the caller empties it)."""
     if n_u > 0 or periodic:
-        return rollout(step, legal, constraint, action, nxt, layer, q, s, seed, particle,
+        return rollout(action, nxt, layer, q, s, seed, particle,
                        depth, gamma, periodic, max_steps, n_u, has_goal)
     key = state_key(layer, q, s)
     if key in memo:
         hit = memo[key]
         return hit[0], hit[1]
-    v, c = rollout(step, legal, constraint, action, nxt, layer, q, s, seed, particle, depth,
-                   gamma, periodic, max_steps - 0, n_u, has_goal)
+    v, c = rollout(action, nxt, layer, q, s, seed, particle, depth, gamma, periodic,
+                   max_steps, n_u, has_goal)
     memo[key] = (v, c)
     return v, c
 
@@ -153,7 +156,7 @@ def _better(c1, v1, c2, v2, objective, use_c):
 
 
 @njit(cache=True)
-def improve_node(step, legal, constraint, states, weight, layer, q, action, nxt,
+def improve_node(states, weight, layer, q, action, nxt,
                  gamma, periodic, max_steps, seed, n_u, n_obs, n_actions, has_goal,
                  objective, memo):
     """Best action and best next node per observation for one node's particles.
@@ -179,7 +182,7 @@ def improve_node(step, legal, constraint, states, weight, layer, q, action, nxt,
         for a in range(n_actions):
             if (pass_ == 0) != (a == inc_a):
                 continue
-            if not _legal_all(legal, states, a):
+            if not _legal_all(states, a):
                 continue
             for j in range(n):
                 _draw(u, seed, j, layer)
@@ -197,7 +200,7 @@ def improve_node(step, legal, constraint, states, weight, layer, q, action, nxt,
                     imm_c[j] = 1.0 if ok else 0.0
                 if run_k[j]:
                     for q2 in range(M):
-                        v, c = evaluate(step, legal, constraint, action, nxt, succ, q2, out,
+                        v, c = evaluate(action, nxt, succ, q2, out,
                                         seed, j, layer + 1, gamma, periodic, max_steps, n_u,
                                         has_goal, memo)
                         val_k[j, q2] = v
@@ -218,7 +221,7 @@ def improve_node(step, legal, constraint, states, weight, layer, q, action, nxt,
 
 
 @njit(cache=True)
-def _legal_all(legal, states, a):
+def _legal_all(states, a):
     for j in range(states.shape[0]):
         if not legal(states[j], a):
             return False
@@ -261,3 +264,90 @@ def _choose_edges(weight, obs_k, run_k, val_k, con_k, imm, imm_c, current, n_obs
         v_sum += gamma * vs[o, best]
         c_sum += cs[o, best]
     return edges, v_sum, c_sum
+
+
+# ---------------------------------------------------------------- episodes
+
+STUCK = -100          # the policy chose an action that is illegal in the true state
+
+
+@njit(cache=True)
+def episodes(S0, action, nxt, periodic, gamma, seed, n_u, is_oracle, max_steps):
+    """Follow the graph from each initial state: discounted reward, actions, final
+    status, whether every constraint held, questions asked."""
+    E, D = S0.shape
+    N = action.shape[0]
+    disc = np.zeros(E)
+    steps = np.zeros(E, np.int64)
+    final = np.zeros(E, np.int64)
+    kept = np.ones(E, np.bool_)
+    asked = np.zeros(E, np.int64)
+    out = np.empty(D, np.int32)
+    u = np.empty(max(n_u, 1))
+    for e in range(E):
+        s = S0[e].copy()
+        layer, q, g = 0, 0, 1.0
+        for k in range(max_steps):
+            a = action[layer, q]
+            if not legal(s, a):
+                final[e] = STUCK
+                break
+            _draw(u, seed, e, k)
+            obs, r, status = step(s, a, out, u)
+            disc[e] += g * r
+            g *= gamma
+            steps[e] += 1
+            asked[e] += is_oracle[a]
+            s[:] = out
+            if not constraint(s, k + 1):
+                kept[e] = False
+            if status != RUNNING:
+                final[e] = status
+                break
+            layer += 1
+            if layer == N:
+                if not periodic:
+                    break
+                layer = 0
+            q = nxt[layer - 1 if layer > 0 else N - 1, q, obs]
+    return disc, steps, final, kept, asked
+
+
+@njit(cache=True)
+def random_episodes(S0, n_actions, is_oracle, gamma, seed, n_u, max_steps):
+    """Uniform over the legal actions that are not questions, with no memory (thesis
+    §4.3.1.2); runs until a terminal state or max_steps."""
+    E, D = S0.shape
+    disc = np.zeros(E)
+    steps = np.zeros(E, np.int64)
+    final = np.zeros(E, np.int64)
+    kept = np.ones(E, np.bool_)
+    asked = np.zeros(E, np.int64)
+    out = np.empty(D, np.int32)
+    u = np.empty(max(n_u, 1))
+    options = np.empty(n_actions, np.int64)
+    for e in range(E):
+        s = S0[e].copy()
+        g = 1.0
+        for k in range(max_steps):
+            n = 0
+            for a in range(n_actions):
+                if not is_oracle[a] and legal(s, a):
+                    options[n] = a
+                    n += 1
+            if n == 0:
+                final[e] = STUCK
+                break
+            a = options[min(int(uniform(seed, e, k, 1_000_003) * n), n - 1)]
+            _draw(u, seed, e, k)
+            obs, r, status = step(s, a, out, u)
+            disc[e] += g * r
+            g *= gamma
+            steps[e] += 1
+            s[:] = out
+            if not constraint(s, k + 1):
+                kept[e] = False
+            if status != RUNNING:
+                final[e] = status
+                break
+    return disc, steps, final, kept, asked

@@ -17,6 +17,7 @@ from numba.typed import Dict
 
 from . import passes
 from .graph import PolicyGraph
+from .planner import planner_for
 
 OBJECTIVES = {"reward": passes.REWARD, "constraint": passes.LEXICOGRAPHIC,
               "thesis": passes.THESIS}
@@ -75,13 +76,14 @@ def plan_pgi(model, settings: PGISettings, progress=None) -> PlanResult:
     objective = OBJECTIVES[settings.objective]
     best, best_key, history, stall, infeasible, fell_back = graph.copy(), None, [], 0, 0, False
     k = model.kernels
+    p = planner_for(model)
     has_goal = bool(getattr(model, "has_goal", True))
     converged = False
     for it in range(1, settings.iterations + 1):
         seed = settings.seed * 1_000_003 + it
-        fwd = passes.forward(k.step, k.legal, S0, graph.action, graph.next, periodic, periods,
-                             gamma, seed, model.n_uniforms)
-        changed, value, cvalue = _backward(model, graph, fwd, periodic, max_steps, gamma,
+        fwd = p.forward(S0, graph.action, graph.next, periodic, periods, gamma, seed,
+                        model.n_uniforms)
+        changed, value, cvalue = _backward(model, p, graph, fwd, periodic, max_steps, gamma,
                                            seed, has_goal, objective, rng, settings.particles)
         history.append((it, value, cvalue, changed))
         key = (cvalue, value) if objective != passes.REWARD else (0.0, value)
@@ -164,32 +166,78 @@ def initial_graph(model, S0, settings: PGISettings, periodic: bool, rng) -> Poli
 # ---------------------------------------------------------------- backward pass
 
 
-def _backward(model, graph, fwd, periodic, max_steps, gamma, seed, has_goal, objective, rng,
-              cap):
+def node_beliefs(model, graph, fwd, cap, rng) -> dict:
+    """(layer, node) -> (states, weights) of the particles the forward pass left there."""
     states, node, weight, count = fwd
+    beliefs = {}
+    for layer in range(graph.length):
+        n = int(count[layer])
+        for q in np.unique(node[layer, :n]):
+            members = np.nonzero(node[layer, :n] == q)[0]
+            beliefs[(layer, int(q))] = node_belief(states[layer, members],
+                                                   weight[layer, members],
+                                                   model.n_uniforms == 0, cap, rng)
+    return beliefs
+
+
+def seed_unused_nodes(model, graph, beliefs: dict, rng, seed: int) -> None:
+    """Give every node no particle reaches a belief from a sampled history: the
+    particles of a node of the layer before, after a random other action and one of
+    its observations. Improved on it, the node becomes a real alternative that the
+    layer before can choose (this is how PGI leaves a locally best graph)."""
     k = model.kernels
+    out = np.empty(model.state_size, np.int32)
+    u = np.zeros(max(model.n_uniforms, 1))
+    for layer in range(graph.length - 1):
+        sources = [key for key in beliefs if key[0] == layer]
+        for q in range(graph.width):
+            if (layer + 1, q) in beliefs or not sources:
+                continue
+            S, W = beliefs[sources[rng.integers(len(sources))]]
+            legal = [a for a in range(model.n_actions)
+                     if all(k.legal(s, a) for s in S)]
+            if not legal:
+                continue
+            a = legal[rng.integers(len(legal))]
+            groups: dict[int, list] = {}
+            for s, w in zip(S, W):
+                u[:] = rng.random(u.shape[0])
+                obs, _, status = k.step(s, a, out, u)
+                if status == 0:
+                    groups.setdefault(int(obs), []).append((out.copy(), w))
+            if not groups:
+                continue
+            keys = sorted(groups)
+            mass = np.array([sum(w for _, w in groups[o]) for o in keys])
+            pick = groups[keys[rng.choice(len(keys), p=mass / mass.sum())]]
+            beliefs[(layer + 1, q)] = (np.array([s for s, _ in pick], np.int32),
+                                       np.array([w for _, w in pick]))
+
+
+def _backward(model, p, graph, fwd, periodic, max_steps, gamma, seed, has_goal, objective,
+              rng, cap):
     N, M = graph.action.shape
     changed, root_v, root_c = 0, 0.0, 0.0
     memo = Dict.empty(key_type=types.int64, value_type=types.UniTuple(types.float64, 2))
+    beliefs = node_beliefs(model, graph, fwd, cap, rng)
+    graph.reach[:] = 0.0
+    for (layer, q), (_, W) in beliefs.items():
+        graph.reach[layer, q] = float(W.sum())
+    seed_unused_nodes(model, graph, beliefs, rng, seed)
     for layer in range(N - 1, -1, -1):
-        n = int(count[layer])
         for q in range(M):
-            members = np.nonzero(node[layer, :n] == q)[0]
-            total = float(weight[layer, members].sum())
-            graph.reach[layer, q] = total
-            if members.size == 0:
+            if (layer, q) not in beliefs:
                 continue
-            S, W = node_belief(states[layer, members], weight[layer, members],
-                               model.n_uniforms == 0, cap, rng)
-            did, v, c = passes.improve_node(
-                k.step, k.legal, k.constraint, S, W, layer, q,
+            S, W = beliefs[(layer, q)]
+            total = float(W.sum())
+            did, v, c = p.improve_node(
+                S, W, layer, q,
                 graph.action, graph.next, gamma, periodic, max_steps, seed, model.n_uniforms,
                 model.n_obs, model.n_actions, has_goal, objective, memo)
             changed += int(did)
             graph.value[layer, q] = v / total if total > 0 else 0.0
             if layer == 0 and q == 0:
                 root_v, root_c = v / total, c / total
-        _free_duplicates(graph, layer, rng)
     return changed, root_v, root_c
 
 
@@ -208,14 +256,3 @@ def node_belief(S, W, deterministic: bool, cap: int, rng):
     picks = np.searchsorted(np.cumsum(W), (rng.random() + np.arange(cap)) * total / cap)
     picks = np.minimum(picks, S.shape[0] - 1)
     return np.ascontiguousarray(S[picks]), np.full(cap, total / cap)
-
-
-def _free_duplicates(graph: PolicyGraph, layer: int, rng) -> None:
-    """A node that repeats another node's action and edges adds nothing; give it a
-    random edge set so that later iterations can make it useful."""
-    seen = {}
-    for q in range(graph.width):
-        key = (int(graph.action[layer, q]), graph.next[layer, q].tobytes())
-        if key in seen and graph.reach[layer, q] == 0:
-            graph.next[layer, q] = rng.integers(0, graph.width, size=graph.next.shape[2])
-        seen.setdefault(key, q)

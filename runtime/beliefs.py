@@ -1,0 +1,60 @@
+"""What the particles at each node of a graph say: hidden-property marginals, the
+observations that follow the node's action, and how often the node ends the task."""
+
+from __future__ import annotations
+
+from collections import defaultdict
+
+import numpy as np
+
+from .planner import planner_for
+from .rng import uniform
+
+
+def hidden_slots(model) -> list[int]:
+    return list(getattr(model, "hidden_slots", []))
+
+
+def node_statistics(model, graph, S0, seed: int) -> dict:
+    k = model.kernels
+    periods = 1
+    states, node, weight, count = planner_for(model).forward(
+        S0, graph.action, graph.next, graph.periodic, periods, float(model.discount), seed,
+        model.n_uniforms)
+    names = list(model.layout.names)
+    hidden = hidden_slots(model)
+    stats = {}
+    out = np.empty(S0.shape[1], np.int32)
+    u = np.empty(max(model.n_uniforms, 1))
+    for layer in range(graph.length):
+        n = int(count[layer])
+        groups = defaultdict(list)
+        for i in range(n):
+            groups[int(node[layer, i])].append(i)
+        for q, members in groups.items():
+            w = weight[layer, members]
+            total = float(w.sum())
+            if total <= 0:
+                continue
+            belief = {}
+            for slot in hidden:
+                dist = defaultdict(float)
+                for i, wi in zip(members, w):
+                    dist[int(states[layer, i, slot])] += wi / total
+                belief[names[slot]] = {str(v): round(p, 6) for v, p in sorted(dist.items())}
+            obs, ended = defaultdict(float), 0.0
+            a = int(graph.action[layer, q])
+            for i, wi in zip(members, w):
+                if not k.legal(states[layer, i], a):
+                    continue
+                for j in range(u.shape[0]):
+                    u[j] = uniform(seed, i, layer, j)
+                o, _, status = k.step(states[layer, i], a, out, u)
+                if status != 0:
+                    ended += wi / total
+                else:
+                    obs[int(o)] += wi / total
+            stats[(layer, q)] = {"belief": belief,
+                                 "obs": {str(o): round(p, 6) for o, p in sorted(obs.items())},
+                                 "terminal": round(ended, 6)}
+    return stats

@@ -1,0 +1,105 @@
+"""Exact planning for tasks that are deterministic given their hidden values.
+
+When every transition and observation is a function of the full state (box stacking
+with a truthful user), a belief is just the set of initial configurations still
+consistent with what was seen, each state moving deterministically. The optimal
+expected discounted reward is then a finite search over (belief, time), memoised on
+the belief's states. It certifies PGI on small tasks.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+class NotDeterministic(ValueError):
+    pass
+
+
+@dataclass
+class ExactResult:
+    value: float
+    policy: dict = field(repr=False)         # belief key -> (action, {obs: child key})
+    root: tuple = ()
+    beliefs: int = 0
+
+
+def initial_support(prior_values, prior_cum, prior_len, template) -> list[tuple[np.ndarray, float]]:
+    """Every initial state with positive probability, from the Model's prior tables."""
+    choices = []
+    for slot in range(prior_len.shape[0]):
+        n = int(prior_len[slot])
+        probs = np.diff(np.concatenate([[0.0], prior_cum[slot, :n]]))
+        choices.append([(int(prior_values[slot, i]), float(probs[i])) for i in range(n)
+                        if probs[i] > 0])
+    out = []
+    for combo in itertools.product(*choices):
+        s = template.copy()
+        p = 1.0
+        for slot, (v, q) in enumerate(combo):
+            s[slot] = v
+            p *= q
+        out.append((s, p))
+    return out
+
+
+class ExactSolver:
+    """Memoised expectimax over beliefs: V(b) = max_a sum_o P(o|b,a) (r + gamma V(b_o))."""
+
+    def __init__(self, model, max_beliefs: int = 2_000_000):
+        if model.n_uniforms:
+            raise NotDeterministic("the exact solver needs a task whose steps draw no random "
+                                   "numbers (a deterministic model)")
+        self.m, self.k = model, model.kernels
+        self.gamma = float(model.discount)
+        self.memo: dict = {}
+        self.max_beliefs = max_beliefs
+        self._u = np.zeros(1)
+        self._out = np.empty(model.state_size, np.int32)
+
+    def solve(self) -> ExactResult:
+        support = initial_support(*self.m.prior_tables(), self.m.sample_initial(1, 0)[0])
+        total = sum(p for _, p in support)
+        belief = tuple(sorted((s.tobytes(), p / total) for s, p in support))
+        value = self.value(belief)
+        policy = {key: (a, kids) for key, (v, a, kids) in self.memo.items()}
+        return ExactResult(value, policy, belief, len(self.memo))
+
+    def value(self, belief) -> float:
+        hit = self.memo.get(belief)
+        if hit is not None:
+            return hit[0]
+        if len(self.memo) >= self.max_beliefs:
+            raise MemoryError(f"more than {self.max_beliefs:,} beliefs; the task is too big "
+                              "for the exact solver")
+        states = [(np.frombuffer(b, np.int32), p) for b, p in belief]
+        best = (0.0, -1, {})
+        for a in range(self.m.n_actions):
+            if not all(self.k.legal(s, a) for s, _ in states):
+                continue
+            q, kids = self._q(states, a)
+            if best[1] < 0 or q > best[0] + 1e-12:
+                best = (q, a, kids)
+        self.memo[belief] = best
+        return best[0]
+
+    def _q(self, states, a):
+        groups: dict[int, list] = {}
+        q = 0.0
+        for s, p in states:
+            obs, r, status = self.k.step(s, a, self._out, self._u)
+            if status < 0:
+                raise RuntimeError(self.m.fault_message(status))
+            q += p * r
+            if status == 0:
+                groups.setdefault(int(obs), []).append((self._out.tobytes(), p))
+        kids = {}
+        for obs, members in groups.items():
+            mass = sum(p for _, p in members)
+            child = tuple(sorted((b, p / mass) for b, p in members))
+            q += self.gamma * mass * self.value(child)
+            kids[obs] = child
+        return q, kids

@@ -1,0 +1,306 @@
+"""Perseus: randomized point-based value iteration over a flat POMDP.
+
+Spaan & Vlassis, "Perseus: Randomized point-based value iteration for POMDPs", JAIR
+24 (2005). A fixed belief set is gathered by random walks from the start belief; each
+stage backs up randomly chosen beliefs until every belief of the set has improved (or
+kept) its value, so one stage costs far fewer backups than beliefs. Stages repeat until
+no belief improves by more than ``epsilon``.
+
+>>> from ipu.runtime.pbvi import solve_perseus, evaluate_alpha_policy
+>>> result = solve_perseus(flat, rng=np.random.default_rng(0))     # flat: a FlatModel
+>>> result.value                                                   # at the start belief
+>>> evaluate_alpha_policy(flat, result.policy, episodes=2000, rng=np.random.default_rng(1))
+
+Transitions stay sparse; observations, rewards and the per-stage projections
+G[a, o, s, k] are dense, which suits the small models ``ipu export`` produces (up to a
+few thousand states).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+MAX_STATES = 5000
+
+
+@dataclass(frozen=True)
+class AlphaPolicy:
+    """A value function as alpha vectors, each with the action of its backup."""
+
+    alphas: np.ndarray                # [K, S]
+    actions: np.ndarray               # [K] action indices
+
+    def value(self, belief: np.ndarray) -> float:
+        return float(np.max(self.alphas @ belief))
+
+    def action(self, belief: np.ndarray) -> int:
+        return int(self.actions[np.argmax(self.alphas @ belief)])
+
+
+@dataclass
+class PerseusResult:
+    value: float                      # at the start belief
+    policy: AlphaPolicy
+    stages: int
+    converged: bool
+    backups: int
+    n_beliefs: int
+    seconds: float
+    history: list = field(default_factory=list)   # value at the start after each stage
+
+
+class _Sparse:
+    """One action's T[s, s'] as sorted nonzeros; every row has at least one."""
+
+    def __init__(self, rows, cols, vals, S: int):
+        order = np.lexsort((cols, rows))
+        self.rows, self.cols, self.vals = rows[order], cols[order], vals[order]
+        self.starts = np.searchsorted(self.rows, np.arange(S + 1))
+        if np.any(np.diff(self.starts) == 0):
+            raise ValueError("a transition row is empty (it must sum to 1)")
+        by_col = np.argsort(self.cols, kind="stable")
+        self.by_col = by_col
+        self.ucols, self.col_starts = np.unique(self.cols[by_col], return_index=True)
+        self.S = S
+        # row + cumulative probability within the row: increasing, for sampling
+        within = np.cumsum(self.vals) - np.repeat(np.cumsum(self.vals)[self.starts[:-1]]
+                                                  - self.vals[self.starts[:-1]],
+                                                  np.diff(self.starts))
+        self.keys = self.rows + within / np.repeat(within[self.starts[1:] - 1],
+                                                   np.diff(self.starts))
+
+    def right(self, X: np.ndarray) -> np.ndarray:
+        """T @ X for X [S, K]."""
+        return np.add.reduceat(self.vals[:, None] * X[self.cols], self.starts[:-1], axis=0)
+
+    def left(self, B: np.ndarray) -> np.ndarray:
+        """B @ T for beliefs B [n, S]."""
+        Y = (B[:, self.rows] * self.vals)[:, self.by_col]
+        out = np.zeros((len(B), self.S))
+        out[:, self.ucols] = np.add.reduceat(Y, self.col_starts, axis=1)
+        return out
+
+    def sample(self, rng, states: np.ndarray) -> np.ndarray:
+        """One next state per given state."""
+        k = np.searchsorted(self.keys, states + rng.random(len(states)), side="right")
+        return self.cols[np.minimum(k, self.starts[states + 1] - 1)]
+
+    def row(self, s: int) -> tuple[np.ndarray, np.ndarray]:
+        lo, hi = self.starts[s], self.starts[s + 1]
+        return self.cols[lo:hi], self.vals[lo:hi]
+
+
+@dataclass(frozen=True)
+class _Model:
+    """What the solver needs of a FlatModel: sparse T per action, dense O and R."""
+
+    T: tuple                          # _Sparse per action
+    O: np.ndarray                     # [A, S, n_obs]
+    R: np.ndarray                     # [A, S]
+    start: np.ndarray
+    gamma: float
+
+    @classmethod
+    def of(cls, flat) -> "_Model":
+        S, A, _ = flat.shape
+        if S > MAX_STATES:
+            raise ValueError(f"{S:,} states is too many for this Perseus solver "
+                             f"(limit {MAX_STATES:,})")
+        if not 0 < flat.discount < 1:
+            raise ValueError(f"Perseus needs a discount below 1, not {flat.discount}")
+        a, s, t = np.asarray(flat.T_index).T
+        p = np.asarray(flat.T_prob, float)
+        T = tuple(_Sparse(s[a == k], t[a == k], p[a == k], S) for k in range(A))
+        return cls(T, np.asarray(flat.O, float), np.asarray(flat.R, float),
+                   np.asarray(flat.start, float), float(flat.discount))
+
+    def update(self, b: np.ndarray, a: int, o: int) -> tuple[np.ndarray, float]:
+        """The next belief after (a, o) and the probability of o."""
+        nxt = self.T[a].left(b[None, :])[0] * self.O[a, :, o]
+        p = nxt.sum()
+        return (nxt / p if p > 0 else nxt), float(p)
+
+
+# ---------------------------------------------------------------- beliefs
+
+
+def collect_beliefs(d: _Model, n: int, rng: np.random.Generator,
+                    depth: int | None = None) -> np.ndarray:
+    """Up to ``n`` distinct beliefs met by random walks (random actions) from the start.
+
+    A walk restarts at the start belief after ``depth`` steps (default 1 / (1 - γ)), so
+    the set stays near the beliefs a good policy meets early, where values count most.
+    """
+    depth = depth or int(round(1 / (1 - d.gamma)))
+    A, S = d.R.shape
+    seen, beliefs = set(), []
+
+    def add(b):
+        key = tuple(np.round(b, 9))
+        if key not in seen:
+            seen.add(key)
+            beliefs.append(b)
+
+    add(d.start)
+    tries = 0
+    while len(beliefs) < n and tries < 20 * n:
+        b, s = d.start, rng.choice(S, p=d.start)
+        for _ in range(depth):
+            a = int(rng.integers(A))
+            cols, vals = d.T[a].row(s)
+            s = int(cols[_sample(rng, vals)])
+            o = _sample(rng, d.O[a, s])
+            b, _ = d.update(b, a, o)
+            add(b)
+            tries += 1
+            if len(beliefs) >= n:
+                break
+    return np.array(beliefs)
+
+
+def _sample(rng, p) -> int:
+    return min(int(np.searchsorted(np.cumsum(p), rng.random() * p.sum(), side="right")),
+               len(p) - 1)
+
+
+# ---------------------------------------------------------------- backups
+
+
+def blind_policies(d: _Model, tolerance: float = 1e-9) -> np.ndarray:
+    """The value of repeating one action forever, per action: a safe lower bound."""
+    V = np.zeros_like(d.R)
+    for _ in range(100_000):
+        nxt = d.R + d.gamma * np.array([T.right(v[:, None])[:, 0] for T, v in zip(d.T, V)])
+        if np.max(np.abs(nxt - V)) < tolerance:
+            return nxt
+        V = nxt
+    return V
+
+
+def _projections(d: _Model, V: np.ndarray) -> np.ndarray:
+    """G[a, o, s, k] = Σ_s' T[a, s, s'] · O[a, s', o] · V[k, s']: fixed during a stage."""
+    A, S, n_obs = d.O.shape
+    G = np.empty((A, n_obs, S, len(V)))
+    for a in range(A):
+        for o in range(n_obs):
+            G[a, o] = d.T[a].right(d.O[a, :, o, None] * V.T)
+    return G
+
+
+def backup(d: _Model, G: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, int]:
+    """The best new alpha vector at belief b, and its action."""
+    sup = np.flatnonzero(b)                                   # beliefs are mostly sparse
+    scores = np.einsum("s,aosk->aok", b[sup], G[:, :, sup, :])
+    best = np.argmax(scores, axis=2)                          # [A, n_obs]
+    A, n_obs = best.shape
+    chosen = G[np.arange(A)[:, None], np.arange(n_obs)[None, :], :, best]  # [A, n_obs, S]
+    alphas = d.R + d.gamma * chosen.sum(axis=1)
+    a = int(np.argmax(alphas @ b))
+    return alphas[a], a
+
+
+def solve_perseus(flat, n_beliefs: int = 1000, epsilon: float = 1e-4,
+                  max_stages: int = 2000, rng: np.random.Generator | None = None,
+                  time_limit: float | None = None, beliefs: np.ndarray | None = None
+                  ) -> PerseusResult:
+    """Perseus from the blind-policy lower bound until no belief improves by ``epsilon``."""
+    t0 = time.perf_counter()
+    rng = rng if rng is not None else np.random.default_rng(0)
+    d = _Model.of(flat)
+    B = beliefs if beliefs is not None else collect_beliefs(d, n_beliefs, rng)
+    V = blind_policies(d)
+    acts = np.arange(len(V))
+    values = np.max(B @ V.T, axis=1)
+    history, backups, converged, stage = [], 0, False, 0
+    for stage in range(1, max_stages + 1):
+        V, acts, new_values, n = _stage(d, B, V, acts, values, rng)
+        backups += n
+        gain = float(np.max(new_values - values))
+        values = new_values
+        history.append(float(np.max(V @ d.start)))
+        if gain < epsilon:
+            converged = True
+            break
+        if time_limit is not None and time.perf_counter() - t0 > time_limit:
+            break
+    policy = AlphaPolicy(V, acts)
+    return PerseusResult(policy.value(d.start), policy, stage, converged, backups, len(B),
+                         time.perf_counter() - t0, history)
+
+
+def _stage(d, B, V, acts, values, rng):
+    """One Perseus stage: back up random not-yet-improved beliefs until none is left."""
+    G = _projections(d, V)
+    new_V, new_acts = [], []
+    new_values = np.full(len(B), -np.inf)
+    todo = np.arange(len(B))
+    n = 0
+    while len(todo):
+        i = int(rng.choice(todo))
+        alpha, a = backup(d, G, B[i])
+        n += 1
+        if alpha @ B[i] < values[i]:           # no better here: keep the old best vector
+            k = int(np.argmax(V @ B[i]))
+            alpha, a = V[k], int(acts[k])
+        new_V.append(alpha)
+        new_acts.append(a)
+        new_values = np.maximum(new_values, B @ alpha)
+        todo = np.flatnonzero(new_values < values)
+    return np.array(new_V), np.array(new_acts), new_values, n
+
+
+# ---------------------------------------------------------------- evaluation
+
+
+def evaluate_alpha_policy(flat, policy: AlphaPolicy, episodes: int = 1000,
+                          rng: np.random.Generator | None = None, steps: int | None = None,
+                          tolerance: float = 1e-2) -> tuple[float, float]:
+    """Mean discounted return of the policy by simulation, and its 95% half-width.
+
+    Episodes run until an absorbing zero-reward state (a terminal one of the export) or
+    until the discount makes the rest worth less than ``tolerance``.
+    """
+    rng = rng if rng is not None else np.random.default_rng(0)
+    d = _Model.of(flat)
+    if steps is None:
+        scale = max(np.abs(d.R).max(), 1e-12) / (1 - d.gamma)
+        steps = max(1, int(np.ceil(np.log(tolerance / scale) / np.log(d.gamma))))
+    done_state = _absorbing(d)
+    s = _sample_rows(rng, np.tile(d.start, (episodes, 1)))
+    b = np.tile(d.start, (episodes, 1))
+    ret = np.zeros(episodes)
+    live = ~done_state[s]
+    for t in range(steps):
+        idx = np.flatnonzero(live)
+        if not len(idx):
+            break
+        a = policy.actions[np.argmax(b[idx] @ policy.alphas.T, axis=1)]
+        ret[idx] += d.gamma ** t * d.R[a, s[idx]]
+        for act in np.unique(a):
+            e = idx[a == act]
+            s2 = d.T[act].sample(rng, s[e])
+            o = _sample_rows(rng, d.O[act, s2])
+            nxt = d.T[act].left(b[e]) * d.O[act][:, o].T
+            b[e] = nxt / nxt.sum(axis=1, keepdims=True)
+            s[e] = s2
+        live[idx] = ~done_state[s[idx]]
+    half = 1.96 * ret.std(ddof=1) / np.sqrt(episodes) if episodes > 1 else float("inf")
+    return float(ret.mean()), float(half)
+
+
+def _absorbing(d: _Model) -> np.ndarray:
+    """States every action keeps with probability 1 and reward 0 (terminal ones)."""
+    stay = np.ones(len(d.start), bool)
+    for T in d.T:
+        loop = (T.rows == T.cols) & np.isclose(T.vals, 1.0)
+        stay &= np.isin(np.arange(len(d.start)), T.rows[loop])
+    return stay & np.all(d.R == 0, axis=0)
+
+
+def _sample_rows(rng, P: np.ndarray) -> np.ndarray:
+    c = np.cumsum(P, axis=1)
+    u = rng.random(len(P)) * c[:, -1]
+    return np.minimum((c <= u[:, None]).sum(axis=1), P.shape[1] - 1)

@@ -1,0 +1,56 @@
+"""Running a policy graph (or a baseline) many times in the model, with statistics."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from . import passes
+from .graph import PolicyGraph
+from .planner import planner_for
+
+STUCK = passes.STUCK
+
+
+@dataclass
+class Stats:
+    episodes: int
+    success_rate: float
+    mean_actions: float
+    mean_discounted_reward: float
+    ci95_discounted_reward: float
+    constraint_rate: float
+    mean_questions: float
+    stuck_rate: float
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def summarize(disc, steps, final, kept, asked, has_goal: bool) -> Stats:
+    n = len(disc)
+    sd = float(np.std(disc, ddof=1)) if n > 1 else 0.0
+    success = float(np.mean(final == 1)) if has_goal else float("nan")
+    return Stats(n, success, float(np.mean(steps)), float(np.mean(disc)),
+                 1.96 * sd / math.sqrt(n), float(np.mean(kept)), float(np.mean(asked)),
+                 float(np.mean(final == STUCK)))
+
+
+def simulate_graph(model, graph: PolicyGraph, episodes: int, seed: int,
+                   max_steps: int | None = None) -> Stats:
+    """Episodes from fresh initial states (seeded apart from planning's particles)."""
+    S0 = model.sample_initial(episodes, seed + 7919)
+    limit = max_steps or (model.horizon or 1000)
+    out = planner_for(model).episodes(S0, graph.action, graph.next, graph.periodic,
+                                      float(model.discount), seed + 104729, model.n_uniforms,
+                                      oracle_mask(model), limit)
+    return summarize(*out, has_goal=bool(getattr(model, "has_goal", True)))
+
+
+def oracle_mask(model) -> np.ndarray:
+    mask = getattr(model, "is_oracle", None)
+    if mask is None:
+        return np.zeros(model.n_actions, np.int64)
+    return np.asarray(mask, np.int64)
