@@ -9,19 +9,26 @@ import sys
 from ipu.compiler.check import CheckOptions, check_task
 from ipu.dsl.source import Span
 
-from .report import EXIT_OK, print_warnings
+from .report import EXIT_OK, print_warnings, remember_source
 from .summary import check_json, check_text
 
 
+COMMAND_LINE = "<command line>"
+
+
 def _overrides(pairs: list[str]) -> dict:
-    out = {}
-    for i, pair in enumerate(pairs or []):
+    """name -> (text, span); the spans point into the -p options, shown as one line."""
+    options = [f"-p {pair}".replace("\n", " ") for pair in pairs or []]
+    remember_source(COMMAND_LINE, " ".join(options))
+    out, col = {}, 1
+    for pair, option in zip(pairs or [], options):
+        span = Span(COMMAND_LINE, 1, col, 1, col + len(option))
+        col += len(option) + 1
         name, sep, value = pair.partition("=")
-        span = Span("<command line>", 1, 1, 1, len(pair) + 4)
         if not sep or not name.strip():
             from ipu.compiler.errors import ParameterError
-            raise ParameterError(f"-p {pair}: expected name=value", span,
-                                 "for example -p boxes=5")
+            hint = f"write -p {name.strip()}=VALUE" if name.strip() else "for example -p boxes=5"
+            raise ParameterError(f"-p {pair}: expected name=value", span, hint)
         out[name.strip()] = (value.strip(), span)
     return out
 
@@ -38,13 +45,32 @@ def add_task_options(p: argparse.ArgumentParser) -> None:
 def load_checked(args):
     """Load and check the task named on the command line; returns (spec, task IR)."""
     from ipu.dsl import load_prefs_file, load_task_file
-    spec = load_task_file(args.task)
-    prefs = load_prefs_file(args.prefs) if args.prefs else None
+    spec = _load(load_task_file, args.task, "ipu-prefs", "a preference file, not a task file",
+                 "give the task as TASK and this file with --prefs FILE")
+    prefs = _load(load_prefs_file, args.prefs, "ipu", "a task file, not a preference file",
+                  "give it as TASK; --prefs takes a file that starts with 'ipu-prefs: 1'") \
+        if args.prefs else None
     if prefs is not None:
         _prefs_match(prefs, spec)
     options = CheckOptions(overrides=_overrides(args.params), prefs=prefs,
                            max_actions=args.max_actions)
     return spec, check_task(spec, options)
+
+
+def _load(loader, path, other_key, what, hint):
+    """Load with ``loader``; a file of the other kind gets one message, not a dozen."""
+    from ipu.dsl import SchemaError, TaskError, TaskErrors, load_yaml
+    try:
+        return loader(path)
+    except (TaskError, TaskErrors):
+        try:
+            with open(path, encoding="utf-8") as f:
+                data = load_yaml(f.read(), path)
+        except (OSError, UnicodeDecodeError, TaskError):
+            data = None
+        if isinstance(data, dict) and other_key in data:
+            raise SchemaError(f"this is {what}", data.key_spans.get(other_key), hint) from None
+        raise
 
 
 def _prefs_match(prefs, spec):
@@ -92,7 +118,19 @@ def add_schema(sub) -> None:
 
 def run_schema(args) -> int:
     from ipu.dsl import schema
-    doc = schema.prefs_json_schema() if args.prefs else schema.task_json_schema()
+    doc = _prefs_json_schema() if args.prefs else schema.task_json_schema()
     json.dump(doc, sys.stdout, indent=2)
     print()
     return EXIT_OK
+
+
+def _prefs_json_schema() -> dict:
+    """The JSON Schema of preference files, built like the task file's."""
+    from ipu.dsl import schema
+    if hasattr(schema, "prefs_json_schema"):
+        return schema.prefs_json_schema()
+    doc = schema._any_of(schema.PrefsSpec.model_json_schema(by_alias=True))
+    return {"$schema": "https://json-schema.org/draft/2020-12/schema",
+            "title": "ipu preference file",
+            "description": "Parameter values and constraints for one ipu task.",
+            **{k: v for k, v in doc.items() if k not in ("title", "description")}}

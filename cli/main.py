@@ -8,8 +8,10 @@ import sys
 from ipu import __version__
 from ipu.dsl.errors import TaskError, TaskErrors
 
-from . import commands
-from .report import EXIT_BAD_INPUT, print_errors, report_bug
+from ipu.runtime.policy_file import PolicyFileError
+
+from . import commands, compile_cmd, plan_cmd
+from .report import EXIT_BAD_INPUT, EXIT_OK, print_errors, report_bug
 
 
 class UsageError(Exception):
@@ -30,6 +32,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"ipu {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     commands.add_check(sub)
+    compile_cmd.add_compile(sub)
+    plan_cmd.add_plan(sub)
+    plan_cmd.add_simulate(sub)
+    plan_cmd.add_graph(sub)
     commands.add_schema(sub)
     return p
 
@@ -37,7 +43,10 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     parser = build_parser()
     try:
-        args = parser.parse_args(argv)
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as exc:            # --help and --version: their status, returned
+            return exc.code if isinstance(exc.code, int) else EXIT_OK
         if args.command is None:
             parser.print_help(sys.stderr)
             return EXIT_BAD_INPUT
@@ -48,6 +57,11 @@ def main(argv=None) -> int:
         return EXIT_BAD_INPUT
     except (TaskError, TaskErrors) as exc:
         print_errors(exc)
+        return EXIT_BAD_INPUT
+    except PolicyFileError as exc:
+        print(f"ipu: error: {exc.message}", file=sys.stderr)
+        if exc.hint:
+            print(f"  hint: {exc.hint}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("ipu: interrupted", file=sys.stderr)

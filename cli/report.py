@@ -12,7 +12,17 @@ from ipu.dsl.errors import TaskError, TaskErrors
 EXIT_OK, EXIT_BUG, EXIT_BAD_INPUT = 0, 1, 2
 
 
+# Text that is not in a file but that errors point into, such as the -p options.
+_SOURCES: dict[str, str] = {}
+
+
+def remember_source(name: str, text: str) -> None:
+    _SOURCES[name] = text
+
+
 def _source(path: str) -> str | None:
+    if path in _SOURCES:
+        return _SOURCES[path]
     try:
         with open(path, encoding="utf-8") as f:
             return f.read()

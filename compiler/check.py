@@ -6,6 +6,7 @@ person sees every mistake of one kind at once.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, fields, is_dataclass, replace
 
 from ipu.dsl import ast
@@ -21,8 +22,11 @@ from .ground import (MAX_GROUND_ACTIONS, MAX_STATE_SLOTS, ground_actions, hidden
 from .objects import build_objects, resolve_domains
 from .observations import build_alphabet
 from .lint import task_warnings
-from .typecheck import Ctx, Symbols, Typer, children, suggest
+from .typecheck import Ctx, Symbols, Typer, children, properties_hint, suggest
 from .types import BOOL, FLOAT, INT, obj
+
+
+MAX_COUNTER = 2**31 - 1                 # t and the questions left are int32 state slots
 
 
 @dataclass
@@ -41,6 +45,7 @@ def check_task(spec, options: CheckOptions | None = None) -> ir.TaskIR:
     if options.prefs is not None:
         overrides = {**_prefs_params(options.prefs), **overrides}
     diag = Diagnostics()
+    _refuse_plugins(spec)
     params = declare_params(spec, overrides, diag)
     diag.raise_if_any()
     enums = declare_enums(spec, params, diag)
@@ -53,6 +58,7 @@ def check_task(spec, options: CheckOptions | None = None) -> ir.TaskIR:
     declare_derived(spec, sym, diag)
     pending = build_objects(spec, sym, drafts, diag)
     diag.raise_if_any()
+    sym.objects_ready = True
     resolve_domains(sym, drafts, pending, diag)
     diag.raise_if_any()
     horizon, discount, questions = _counters(spec, typer, diag)
@@ -78,6 +84,16 @@ def check_task(spec, options: CheckOptions | None = None) -> ir.TaskIR:
     return task
 
 
+def _refuse_plugins(spec) -> None:
+    """Plugins (numba functions named by import path) are not implemented; saying so
+    beats ignoring a declared one."""
+    for name in spec.plugins or {}:
+        raise CheckError(f"plugin '{name}': plugins are not available in this version of ipu",
+                         text.span_of(name, spec.span),
+                         "write the rule in the task language (settle rules, derived "
+                         "expressions); box stacking needs no plugin")
+
+
 def _file_of(spec) -> str:
     span = getattr(spec, "span", None)
     return span.file if span else "<input>"
@@ -99,7 +115,35 @@ def _check_requires(spec, typer: Typer, diag):
         if not ok:
             diag.error(CheckError(str(req.message or "requirement does not hold"),
                                   text.span_of(req.check, req.span),
-                                  "change the parameters (-p name=value)"))
+                                  _requirement_hint(req, typer.sym)))
+
+
+def _requirement_hint(req, sym) -> str:
+    """Which parameter values broke a requirement, so the fix is plain."""
+    names = sorted({n.id for n in _names(text.expression(req.check, req.span))} & set(sym.params),
+                   key=list(sym.params).index)
+    values = ", ".join(f"{n} = {_shown(sym.params[n], sym)}" for n in names)
+    head = f"the check is false with {values}; " if values else ""
+    return head + "change the parameters with -p name=value"
+
+
+def _names(node):
+    if isinstance(node, ast.Name):
+        yield node
+    if is_dataclass(node):
+        for f in fields(node):
+            value = getattr(node, f.name)
+            for v in value if isinstance(value, tuple) else (value,):
+                if is_dataclass(v):
+                    yield from _names(v)
+
+
+def _shown(p: ir.Param, sym) -> str:
+    if p.ty.kind == "enum":
+        return sym.enums[p.ty.name][p.value]
+    if isinstance(p.value, bool):
+        return "true" if p.value else "false"
+    return f"{p.value:g}" if isinstance(p.value, float) else str(p.value)
 
 
 def _counters(spec, typer: Typer, diag):
@@ -109,22 +153,26 @@ def _counters(spec, typer: Typer, diag):
     try:
         if spec.horizon is not None:
             horizon = typer.constant(text.expression(spec.horizon, spec.span),
-                                     replace(ctx, where="the horizon"), INT)
-            if horizon < 1:
-                raise DomainError(f"the horizon must be at least 1, not {horizon}",
-                                  text.span_of(spec.horizon, spec.span))
+                                     replace(ctx, where="the horizon"), INT, "the horizon")
+            if not 1 <= horizon <= MAX_COUNTER:
+                raise DomainError(f"the horizon must be in 1..{MAX_COUNTER:,}, not {horizon:,}",
+                                  text.span_of(spec.horizon, spec.span),
+                                  "the horizon is the most actions of one trial")
         raw = spec.discount if spec.discount is not None else 1.0
         discount = float(typer.constant(text.expression(raw, spec.span),
-                                        replace(ctx, where="the discount"), FLOAT))
+                                        replace(ctx, where="the discount"), FLOAT,
+                                        "the discount"))
         if not 0 < discount <= 1:
-            raise DomainError(f"the discount must be in (0, 1], not {discount}",
-                              text.span_of(raw, spec.span))
+            raise DomainError(f"the discount must be in (0, 1], not {discount:g}",
+                              text.span_of(raw, spec.span),
+                              "it weighs a reward one step later, e.g. 0.95; 1 for no discount")
         if spec.questions is not None:
             questions = typer.constant(text.expression(spec.questions, spec.span),
-                                       replace(ctx, where="the question budget"), INT)
-            if questions < 0:
-                raise DomainError(f"the question budget cannot be negative ({questions})",
-                                  text.span_of(spec.questions, spec.span))
+                                       replace(ctx, where="the question budget"), INT,
+                                       "the question budget")
+            if not 0 <= questions <= MAX_COUNTER:
+                raise DomainError(f"the question budget must be in 0..{MAX_COUNTER:,}, not "
+                                  f"{questions:,}", text.span_of(spec.questions, spec.span))
     except TaskError as err:
         diag.error(err)
     return horizon, discount, questions
@@ -176,12 +224,18 @@ def _rewards(spec, typer, diag):
     ctx = Ctx("a reward", state=False, time=False)
     try:
         if reward.goal is not None:
-            goal_r = float(typer.constant(text.expression(reward.goal, reward.span), ctx, FLOAT))
+            goal_r = float(typer.constant(text.expression(reward.goal, reward.span), ctx, FLOAT,
+                                          "the goal reward"))
         if reward.risk is not None:
-            risk_r = float(typer.constant(text.expression(reward.risk, reward.span), ctx, FLOAT))
+            risk_r = float(typer.constant(text.expression(reward.risk, reward.span), ctx, FLOAT,
+                                          "the risk reward"))
         if reward.step is not None:
             step = typer.expr(text.expression(reward.step, reward.span),
-                              Ctx("the step reward", pre=True), FLOAT)
+                              Ctx("the step reward", pre=True), FLOAT, "the step reward")
+        for what, value, raw in (("goal", goal_r, reward.goal), ("risk", risk_r, reward.risk)):
+            if not math.isfinite(value):
+                raise DomainError(f"the {what} reward must be a finite number, not {value}",
+                                  text.span_of(raw, reward.span))
     except TaskError as err:
         diag.error(err)
     return goal_r, risk_r, step
@@ -209,11 +263,19 @@ def _constraint(i, c, typer: Typer) -> ir.Constraint:
     else:
         expr = _thesis_form(c, typer, ctx)
     if not _reads_dynamic(expr, typer.sym):
+        where = getattr(c, "holds", None) if getattr(c, "holds", None) is not None else c.require
         raise ConstraintError(f"the constraint '{name}' reads no dynamic property, so no "
-                              "action can change whether it holds", c.span,
-                              "constrain a dynamic property, e.g. level != 1")
+                              "action can change whether it holds",
+                              text.span_of(where, c.span), _dynamic_hint(typer.sym))
     scope, window = _scope(c, typer, name)
     return ir.Constraint(name, expr, scope, window, c.span)
+
+
+def _dynamic_hint(sym) -> str:
+    dynamic = [f"{t}.{p.name}" for t, d in sym.types.items() for p in d.props if p.dynamic]
+    if not dynamic:
+        return "this task has no dynamic properties to constrain"
+    return f"constrain a dynamic property, such as {', '.join(dynamic[:3])}"
 
 
 def _thesis_form(c, typer: Typer, ctx: Ctx) -> ir.Expr:
@@ -231,16 +293,20 @@ def _thesis_form(c, typer: Typer, ctx: Ctx) -> ir.Expr:
     for prop, value in (c.where or {}).items():
         decl = decl_type.prop(str(prop))
         if decl is not None and decl.in_state:
+            static = [p.name for p in decl_type.props if not p.in_state]
             raise ConstraintError(f"'{prop}' is not a static observable property; a "
                                   "constraint selects its objects by static properties",
-                                  text.span_of(prop, span), "the thesis form: where: {color: yellow}")
+                                  text.span_of(prop, span),
+                                  f"the static properties of type {tname} are "
+                                  f"{', '.join(static) or 'none'}")
         node = ast.Compare(ast.Attr(ast.Name(var_name, span=text.span_of(prop, span)), str(prop),
                                     span=text.span_of(prop, span)),
                            ("==",), (text.expression(value, span),),
                            span=text.span_of(prop, span))
         selectors.append(typer.boolean(node, inner))
-    require = typer.boolean(_implicit(text.expression(c.require, span), var_name, decl_type),
-                            inner)
+    node = text.expression(c.require, span)
+    _known_properties(node, decl_type, typer, inner)
+    require = typer.boolean(_implicit(node, var_name, decl_type), inner)
     sel = None
     for s in selectors:
         sel = s if sel is None else ir.Logic(BOOL, span, "and", sel, s)
@@ -252,6 +318,15 @@ def _thesis_form(c, typer: Typer, ctx: Ctx) -> ir.Expr:
     else:
         body = require
     return ir.Agg(BOOL, span, kind, ((var, ir.Source(type_name=tname)),), None, body, None)
+
+
+def _known_properties(node, decl_type, typer: Typer, ctx: Ctx) -> None:
+    """In `require: levle != 1` an unknown bare name is a misspelt property."""
+    names = [p.name for p in decl_type.props]
+    for n in _names(node):
+        if decl_type.prop(n.id) is None and not typer.resolves(n.id, ctx):
+            raise UnknownNameError(f"unknown property '{n.id}' of type {decl_type.name}", n.span,
+                                   suggest(n.id, names) or properties_hint(decl_type.name, names))
 
 
 def _implicit(node, var_name, decl_type):

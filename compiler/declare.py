@@ -5,11 +5,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ipu.dsl import ast
+from ipu.dsl.errors import TaskError
 
 from . import ir, text
 from .errors import (CheckError, Diagnostics, DomainError, ParameterError, TypeMismatchError,
                      UnknownNameError)
-from .typecheck import Ctx, DerivedSig, Symbols, Typer, suggest
+from .typecheck import Ctx, DerivedSig, Symbols, Typer, a_type, suggest
 from .types import BOOL, FLOAT, INT, Ty, enum
 
 SECTIONS = {"static": (False, "observable"), "hidden": (False, "hidden"),
@@ -25,7 +26,7 @@ def declare_params(spec, overrides: dict, diag: Diagnostics) -> dict[str, ir.Par
     for name, entry in (spec.params or {}).items():
         try:
             params[name] = _declare_param(name, entry, params, overrides)
-        except CheckError as err:
+        except TaskError as err:
             diag.error(err)
     for name, (raw, span) in overrides.items():
         if name not in (spec.params or {}):
@@ -42,12 +43,15 @@ def _declare_param(name, entry, earlier, overrides) -> ir.Param:
     if name in overrides:
         raw, span = overrides[name]
         value = parse_override(name, raw, ty, values, span)
+    elif default is None:
+        raise ParameterError(f"parameter '{name}' has no default", text.span_of(name),
+                             f"add `default: ...`, or set it with -p {name}=...")
     else:
         node = text.expression(default, getattr(entry, "span", None))
         value = _param_value(typer, node, ty, values, name)
     if rng is not None:
-        _check_range(name, value, rng, typer, overrides.get(name, (None, None))[1] or
-                     text.span_of(rng))
+        _check_range(name, value, ty, rng, typer, overrides.get(name, (None, None))[1] or
+                     text.span_of(default, text.span_of(rng)))
     return ir.Param(name, ty, value, doc or "", text.span_of(name))
 
 
@@ -81,7 +85,8 @@ def _param_value(typer, node, ty, values, name):
             raise UnknownNameError(f"default of parameter '{name}' must be one of "
                                    f"{', '.join(values)}", node.span)
         return list(values).index(node.id)
-    return typer.constant(node, Ctx(f"the default of parameter '{name}'"), ty)
+    return typer.constant(node, Ctx(f"the default of parameter '{name}'"), ty,
+                          f"the default of parameter '{name}'")
 
 
 def parse_override(name, raw: str, ty: Ty, values, span):
@@ -108,18 +113,23 @@ def _example(ty, values):
     return values[0] if values else {"int": "3", "float": "0.5", "bool": "true"}[ty.kind]
 
 
-def _check_range(name, value, rng, typer, span):
+def _check_range(name, value, ty, rng, typer, span):
     node = text.expression(rng)
     if not isinstance(node, ast.Range):
         raise TypeMismatchError(f"the range of parameter '{name}' must be lo..hi", node.span)
+    if not ty.numeric:
+        raise TypeMismatchError(f"parameter '{name}' is {a_type(ty)}; only int and float "
+                                "parameters "
+                                "have a range", node.span)
     ctx = Ctx(f"the range of parameter '{name}'")
-    lo, hi = typer.constant(node.lo, ctx), typer.constant(node.hi, ctx)
+    lo, hi = (typer.constant(b, ctx, ty, f"a bound of the range of '{name}'")
+              for b in (node.lo, node.hi))
     if lo > hi:
         raise DomainError(f"empty range {lo}..{hi} for parameter '{name}'", node.span,
                           "the lower bound must not exceed the upper bound")
     if not lo <= value <= hi:
         raise ParameterError(f"parameter '{name}' = {value} is outside its range {lo}..{hi}",
-                             span)
+                             span, f"its range is declared at {node.span}")
 
 
 # ---------------------------------------------------------------- enums and types
@@ -165,9 +175,9 @@ def declare_types(spec, enums, diag: Diagnostics):
         for section, (dynamic, observability) in SECTIONS.items():
             for pname, entry in (getattr(tspec, section, None) or {}).items():
                 try:
-                    draft = _declare_prop(str(tname), str(pname), entry, dynamic,
+                    draft = _declare_prop(str(tname), pname, entry, dynamic,
                                           observability, enums)
-                except CheckError as err:
+                except TaskError as err:
                     diag.error(err)
                     continue
                 if pname in tdrafts:
@@ -183,37 +193,47 @@ def declare_types(spec, enums, diag: Diagnostics):
 
 
 def _declare_prop(tname, pname, entry, dynamic, observability, enums) -> PropDraft:
+    span, pname = text.span_of(pname), str(pname)
     doc, default, prior = "", None, None
     if not isinstance(entry, (str, list)):
         doc, default, prior = entry.doc or "", entry.default, entry.prior
         entry = entry.type
     if isinstance(entry, list):
-        texpr = _inline_enum(tname, pname, entry, enums)
+        texpr = _inline_enum(tname, pname, entry, enums, span)
     else:
         texpr = text.type_expr(entry)
     obs = texpr.observability or observability
     if texpr.observability and not dynamic and observability != "observable":
         obs = texpr.observability
     ty, lo, hi = _prop_type(tname, pname, texpr, enums)
-    span = text.span_of(pname)
     if (dynamic or obs != "observable") and ty == FLOAT:
         raise TypeMismatchError(f"property '{pname}' of type {tname} is "
-                                f"{'dynamic' if dynamic else obs} and so must be discrete "
-                                "(int in lo..hi, bool or an enum), not float", span)
+                                f"{'dynamic' if dynamic else obs}, so it must be an int in "
+                                "lo..hi, a bool or an enum, not a float", texpr.span or span,
+                                "floats are only for static observable constants; scale a "
+                                "changing quantity to a bounded int, e.g. int in 0..100")
     if (dynamic or obs != "observable") and ty == INT and lo is None:
         raise DomainError(f"property '{pname}' of type {tname} needs a range: int in lo..hi",
-                          span, "dynamic and hidden integers live in the state and need bounds")
+                          texpr.span or span, "dynamic and hidden integers live in the state "
+                          f"and need bounds, e.g. '{pname}: int in 0..9'")
     if texpr.default is not None and default is None:
         default = texpr.default
     decl = ir.PropDecl(pname, ty, dynamic, obs, span, str(doc))
     return PropDraft(decl, lo, hi, default, prior)
 
 
-def _inline_enum(tname, pname, values, enums):
+def _inline_enum(tname, pname, values, enums, span):
+    if not values:
+        raise DomainError(f"property '{pname}' of type {tname} has no values",
+                          text.span_of(values, span), "list its values, e.g. [small, large]")
+    dup = next((v for i, v in enumerate(values) if v in values[:i]), None)
+    if dup is not None:
+        raise CheckError(f"value '{dup}' of property '{pname}' is listed twice",
+                         text.span_of(dup, span))
     name = pname if pname not in enums else f"{tname}.{pname}"
     enums[name] = tuple(str(v) for v in values)
     return ast.TypeExpr(kind="named", lo=None, hi=None, values=(), enum_name=name,
-                        observability=None, default=None, span=text.span_of(values))
+                        observability=None, default=None, span=text.span_of(values, span))
 
 
 def _prop_type(tname, pname, texpr, enums):
@@ -244,13 +264,18 @@ def declare_derived(spec, sym: Symbols, diag: Diagnostics) -> None:
                 raise CheckError(f"derived expression '{sig.name}' is declared twice", sig.span)
             sym.derived_sigs[sig.name] = DerivedSig(sig.name, params, text.expression(body),
                                                     sig.span)
-        except CheckError as err:
+        except TaskError as err:
             diag.error(err)
-        except Exception as err:            # DslError from the parser
-            if hasattr(err, "span"):
-                diag.error(err)
-            else:
-                raise
+            if head_name(head) not in sym.derived_sigs:
+                sym.broken.add(head_name(head))
+
+
+def head_name(head) -> str:
+    """The name in a head that may not parse, so later uses are not reported unknown."""
+    try:
+        return text.signature(head).name
+    except TaskError:
+        return str(head).split("(")[0].strip()
 
 
 def param_type(p, sym: Symbols) -> Ty:

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 
 from ipu.dsl import ast
 
 from . import ir, text
-from .errors import CheckError, EffectError, TypeMismatchError
-from .typecheck import Ctx, Typer
+from .errors import CheckError, DomainError, EffectError, TypeMismatchError
+from .typecheck import Ctx, Typer, a_type
 from .types import FLOAT, INT
 
 
@@ -34,13 +35,14 @@ class EffectTyper:
         if getattr(item, "one_of", None) is not None:
             branches = tuple((self._prob(br.p, ctx, span), self.block(br.do, ctx, span))
                              for br in item.one_of)
+            check_probabilities([p for p, _ in branches], "'one of'", span)
             return ir.OneOf(span, branches)
-        cond = self.typer.boolean(text.expression(item.if_, span), ctx)
+        cond = self.typer.boolean(text.expression(item.if_, span), ctx, "the condition of 'if'")
         return ir.If(span, cond, self.block(item.then, ctx, span),
                      self.block(getattr(item, "else_", None), ctx, span))
 
     def _prob(self, value, ctx, span):
-        return self.typer.expr(text.expression(value, span), ctx, FLOAT)
+        return self.typer.expr(text.expression(value, span), ctx, FLOAT, "a probability")
 
     def stmt(self, node, ctx: Ctx) -> ir.Stmt:
         method = getattr(self, "visit_" + type(node).__name__, None)
@@ -64,18 +66,33 @@ class EffectTyper:
 
     def _unfolded(self, node, ctx):
         """A property of a constant object folds to its value; assignments need the slot."""
+        self.typer.expr(node, ctx)          # unknown properties, non-objects: their errors
         base = self.typer.expr(node.obj, ctx)
         decl = self.typer.sym.types[base.ty.name].prop(node.name)
         return ir.Prop(decl.ty, node.span, base, base.ty.name, decl.name, decl.in_state)
 
     def visit_Assign(self, n, ctx):
         target = self.target(n.target, ctx)
-        value = self.typer.expr(n.value, ctx)
+        value = self.typer.expr(n.value, ctx, target.ty if target.ty.kind == "enum" else None)
         if target.ty == INT and value.ty == FLOAT:
             raise TypeMismatchError(f"'{target.prop}' is an int, but this value is a float",
                                     n.value.span, "use floor(), ceil() or round()")
+        if value.ty != target.ty and not (target.ty == FLOAT and value.ty == INT):
+            raise TypeMismatchError(f"'{target.prop}' is {a_type(target.ty)}, but this value is "
+                                    f"{a_type(value.ty)}", n.value.span,
+                                    self.typer.mismatch_hint(target.ty, value.ty))
         value = self.typer.coerce(value, target.ty, n.value)
+        self._check_constant(target, value, n.value.span)
         return ir.Assign(n.span, target, value)
+
+    def _check_constant(self, target: ir.Prop, value: ir.Expr, span) -> None:
+        """A constant written outside every object's domain is a mistake we can see now."""
+        if not isinstance(value, ir.Const) or target.ty.kind != "int":
+            return
+        dom = self.typer.sym.domain(target.type_name, target.prop)
+        if dom is not None and not dom[0] <= value.value <= dom[1]:
+            raise DomainError(f"{target.prop} = {value.value} is outside its domain "
+                              f"{dom[0]}..{dom[1]}", span, "widen the domain or change the value")
 
     def visit_Resample(self, n, ctx):
         target = self.target(n.target, ctx)
@@ -83,8 +100,10 @@ class EffectTyper:
             return ir.Resample(n.span, target, None)
         pairs = []
         for value, prob in n.dist:
-            v = self.typer.constant(value, ctx, target.ty)
-            pairs.append((int(v), self.typer.expr(prob, ctx, FLOAT)))
+            v = self.typer.constant(value, ctx, target.ty, f"a value of '{target.prop}'")
+            self._check_constant(target, ir.Const(target.ty, None, int(v)), value.span)
+            pairs.append((int(v), self.typer.expr(prob, ctx, FLOAT, "a probability")))
+        check_probabilities([p for _, p in pairs], f"'{target.prop} ~ {{...}}'", n.span)
         return ir.Resample(n.span, target, tuple(pairs))
 
     def visit_Every(self, n, ctx):
@@ -93,22 +112,44 @@ class EffectTyper:
     def _every(self, var, source, cond, body, ctx, span, structured=False):
         v, src = self.typer.generator(var, source, ctx, span)
         inner = ctx.with_var(v)
-        c = self.typer.boolean(cond, inner) if cond is not None else None
+        c = self.typer.boolean(cond, inner, "the filter of 'every'") if cond is not None else None
         stmts = self.block(body, inner, span) if structured else \
             tuple(self.stmt(s, inner) for s in _as_tuple(body))
         return ir.Every(span, v, src, c, stmts)
 
     def visit_If(self, n, ctx):
-        cond = self.typer.boolean(n.cond, ctx)
+        cond = self.typer.boolean(n.cond, ctx, "the condition of 'if'")
         then = tuple(self.stmt(s, ctx) for s in _as_tuple(n.then))
         other = tuple(self.stmt(s, ctx) for s in _as_tuple(n.other))
         return ir.If(n.span, cond, then, other)
 
     def visit_OneOf(self, n, ctx):
-        branches = tuple((self.typer.expr(p, ctx, FLOAT),
+        branches = tuple((self.typer.expr(p, ctx, FLOAT, "a probability"),
                           tuple(self.stmt(s, ctx) for s in _as_tuple(body)))
                          for p, body in n.branches)
+        check_probabilities([p for p, _ in branches], "'one of'", n.span)
         return ir.OneOf(n.span, branches)
+
+
+PROBABILITY_TOLERANCE = 1e-9
+
+
+def check_probabilities(probs: list[ir.Expr], what: str, span, total: bool = True) -> None:
+    """Probabilities known before planning must be in 0..1 and (``total``) add up to 1.
+
+    Ones that depend on the state are left to the model's own fault checks."""
+    for p in probs:
+        if isinstance(p, ir.Const) and not 0 <= p.value <= 1:
+            which = what if not total else f"a probability of {what}"
+            raise DomainError(f"{which} is {p.value:g}, not a probability in 0..1", p.span,
+                              "a probability is a number from 0 to 1")
+    if not total or not all(isinstance(p, ir.Const) for p in probs):
+        return
+    added = math.fsum(p.value for p in probs)
+    if abs(added - 1.0) > PROBABILITY_TOLERANCE:
+        shown = " + ".join(f"{p.value:g}" for p in probs)
+        raise DomainError(f"the probabilities of {what} add up to {added:g}, not 1", span,
+                          f"here {shown}; make them add up to 1")
 
 
 def _as_tuple(x):
@@ -143,4 +184,4 @@ def _sub_blocks(s):
             yield body
 
 
-__all__ = ["EffectTyper", "effect_ctx", "assigned_props", "replace"]
+__all__ = ["EffectTyper", "effect_ctx", "assigned_props", "check_probabilities", "replace"]

@@ -47,8 +47,16 @@ class EffectError(CheckError):
     pass
 
 
+class CascadeError(CheckError):
+    """A use of a declaration that already failed; the failure itself is reported."""
+
+
 class CheckWarning(TaskWarning):
     pass
+
+
+def _same(a: TaskError, b: TaskError) -> bool:
+    return type(a) is type(b) and a.message == b.message and a.span == b.span
 
 
 class Diagnostics:
@@ -59,6 +67,9 @@ class Diagnostics:
         self.warnings: list[TaskWarning] = []
 
     def error(self, err: TaskError) -> None:
+        # A derived expression used in several places fails once per use; say it once.
+        if isinstance(err, CascadeError) or any(_same(err, e) for e in self.errors):
+            return
         self.errors.append(err)
 
     def warn(self, message: str, span=None, hint=None) -> None:

@@ -35,7 +35,7 @@ def ground_actions(actions: dict[str, ir.ActionSchema], sym: Symbols,
 def _refuse_explosion(actions, sym, limit):
     total, biggest = 0, None
     for schema in actions.values():
-        sizes = [(var.name, len(_values(src, sym))) for var, src in schema.params]
+        sizes = [(var.name, _size(src, sym)) for var, src in schema.params]
         count = math.prod(n for _, n in sizes) if sizes else 1
         total += count
         for pname, n in sizes:
@@ -47,6 +47,13 @@ def _refuse_explosion(actions, sym, limit):
             f"grounding would make {total:,} actions (limit {limit:,})", schema.span,
             f"the biggest factor is parameter '{pname}' of {schema.name} with {n:,} values; "
             "narrow its range or raise the limit with --max-actions")
+
+
+def _size(src: ir.Source, sym: Symbols) -> int:
+    """How many values a parameter takes, without listing them (ranges may be huge)."""
+    if src.type_name:
+        return len(sym.objects_of(src.type_name))
+    return max(src.bound[1] - src.bound[0] + 1, 0)
 
 
 def _values(src: ir.Source, sym: Symbols) -> list[int]:

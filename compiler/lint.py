@@ -58,8 +58,8 @@ def _goal_warnings(task, spec):
         if not task.goal.value:
             return [CheckWarning("the goal is always false, so it can never be reached",
                                  task.goal.span)]
-        return [CheckWarning("the goal is always true: every first action ends the task",
-                             task.goal.span)]
+        return [CheckWarning("the goal is always true, so the task ends after the first action",
+                             task.goal.span, "a goal usually says where objects must end up")]
     dynamic = [p for p in _props(task.goal, task) if task.types[p[0]].prop(p[1]).dynamic]
     if not dynamic:
         return [CheckWarning("the goal mentions no dynamic property, so no action can "

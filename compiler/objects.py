@@ -3,15 +3,22 @@
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import is_dataclass, replace
+
+from ipu.dsl.errors import TaskError
+from ipu.dsl.source import Span
 
 from . import ir, text
 from .declare import PropDraft
-from .errors import CheckError, Diagnostics, DomainError, PriorError, UnknownNameError
-from .typecheck import Ctx, Symbols, Typer, suggest
-from .types import BOOL, INT
+from .errors import (CheckError, Diagnostics, DomainError, GroundingError, PriorError,
+                     UnknownNameError)
+from .typecheck import Ctx, Symbols, Typer, properties_hint, suggest
+from .types import BOOL, FLOAT, INT
 
 PRIOR_TOLERANCE = 1e-9
+MAX_OBJECTS = 10_000
+MAX_PRIOR = 100_000                    # values of one uniform prior
+INT32 = (-2**31, 2**31 - 1)
 
 
 def build_objects(spec, sym: Symbols, drafts, diag: Diagnostics) -> dict:
@@ -19,9 +26,10 @@ def build_objects(spec, sym: Symbols, drafts, diag: Diagnostics) -> dict:
     the unresolved in-state values of each object, by object index."""
     typer, pending = Typer(sym), {}
     for group, entry in (spec.objects or {}).items():
+        parsed = {}                    # id(raw value) -> AST, alive while spec is
         try:
             for i, name in _instances(str(group), entry, typer):
-                decl, raw = _object(name, i, entry, sym, drafts, typer)
+                decl, raw = _object(name, i, entry, sym, drafts, typer, parsed)
                 pending[decl.index] = raw
                 sym.add_object(decl)
         except CheckError as err:
@@ -29,6 +37,11 @@ def build_objects(spec, sym: Symbols, drafts, diag: Diagnostics) -> dict:
         except Exception as err:
             _reraise_positioned(err, diag)
     return pending
+
+
+def _expression(raw, span):
+    """A value from the file, or a default already parsed (`fixed: bool = false`)."""
+    return raw if is_dataclass(raw) else text.expression(raw, span)
 
 
 def _reraise_positioned(err, diag):
@@ -39,24 +52,29 @@ def _reraise_positioned(err, diag):
 
 
 def _instances(group, entry, typer):
-    ctx = Ctx(f"the objects '{group}'", state=False, time=False)
+    ctx = Ctx(f"the condition of objects '{group}'", state=False, time=False)
     if entry.if_ is not None:
-        if not typer.constant(text.expression(entry.if_, entry.span), ctx, BOOL):
+        if not typer.constant(text.expression(entry.if_, entry.span), ctx, BOOL, ctx.where):
             return []
+    ctx = replace(ctx, where=f"the count of objects '{group}'")
     if entry.type not in typer.sym.types:
         raise UnknownNameError(f"unknown type '{entry.type}' for objects '{group}'",
                                text.span_of(entry.type, entry.span),
                                suggest(str(entry.type), typer.sym.types))
     if entry.count is None:
         return [(0, group)]
-    count = typer.constant(text.expression(entry.count, entry.span), ctx, INT)
+    count = typer.constant(text.expression(entry.count, entry.span), ctx, INT, ctx.where)
     if count < 0:
         raise DomainError(f"count of '{group}' is {count}; it cannot be negative",
                           text.span_of(entry.count, entry.span))
+    if count + len(typer.sym.objects) > MAX_OBJECTS:
+        raise GroundingError(f"count of '{group}' is {count:,}; a task has at most "
+                             f"{MAX_OBJECTS:,} objects", text.span_of(entry.count, entry.span),
+                             "planning needs far fewer; check the count")
     return [(i, f"{group}_{i + 1}") for i in range(count)]
 
 
-def _object(name, i, entry, sym, drafts, typer) -> ir.ObjectDecl:
+def _object(name, i, entry, sym, drafts, typer, parsed) -> ir.ObjectDecl:
     tname = str(entry.type)
     tdrafts: dict[str, PropDraft] = drafts[tname]
     given = dict(entry.properties or {})
@@ -65,7 +83,7 @@ def _object(name, i, entry, sym, drafts, typer) -> ir.ObjectDecl:
             raise UnknownNameError(f"unknown property '{key}' of type {tname}",
                                    text.span_of(key, entry.span),
                                    suggest(str(key), tdrafts) or
-                                   f"its properties are {', '.join(tdrafts)}")
+                                   properties_hint(tname, list(tdrafts)))
     if name in sym.by_name:
         raise CheckError(f"object '{name}' is declared twice", entry.span)
     ctx = Ctx(f"the value of a property of '{name}'", state=False, time=False,
@@ -79,20 +97,22 @@ def _object(name, i, entry, sym, drafts, typer) -> ir.ObjectDecl:
             raise CheckError(f"object '{name}' needs a value for '{pname}'", entry.span,
                              f"add `{pname}: ...` or a default on type {tname}")
         else:
-            values[pname] = _value(typer, raw, draft, ctx, entry)
+            values[pname] = _value(typer, raw, draft, ctx, entry, parsed, name)
     decl = ir.ObjectDecl(len(sym.objects), len(sym.objects_of(tname)), name, tname, values,
                          {}, {}, entry.span)
     return decl, raw_priors
 
 
-def _value(typer, raw, draft, ctx, entry):
-    node = text.expression(raw, entry.span)
-    return typer.constant(node, ctx, draft.decl.ty)
+def _value(typer, raw, draft, ctx, entry, parsed, name):
+    # The objects of a group share their text: parse it once, not once per object.
+    if id(raw) not in parsed:
+        parsed[id(raw)] = _expression(raw, entry.span)
+    return typer.constant(parsed[id(raw)], ctx, draft.decl.ty, f"'{draft.decl.name}' of '{name}'")
 
 
 def resolve_domains(sym: Symbols, drafts, pending: dict, diag: Diagnostics) -> None:
     """Second pass: per-object domains (they may use static properties) and priors."""
-    typer = Typer(sym)
+    typer, reported = Typer(sym), set()
     for index, decl in enumerate(sym.objects):
         raw_priors = pending[index]
         try:
@@ -100,8 +120,11 @@ def resolve_domains(sym: Symbols, drafts, pending: dict, diag: Diagnostics) -> N
             live = replace(decl, domains=domains)
             priors = {p: _prior(live, p, raw, sym, typer) for p, raw in raw_priors.items()}
             _check_values(live, drafts[decl.type_name])
-        except CheckError as err:
-            diag.error(err)
+        except TaskError as err:
+            # The objects of a group (and of a type) share their text: one report each.
+            if err.span is None or err.span not in reported:
+                diag.error(err)
+            reported.add(err.span)
             domains, priors = {}, {}
         sym.objects[index] = replace(decl, domains=domains, priors=priors)
         sym.by_name[decl.name] = sym.objects[index]
@@ -120,11 +143,21 @@ def _domains(decl, tdrafts, sym, typer) -> dict[str, tuple[int, int]]:
         elif draft.lo is not None:
             lo = typer.constant(draft.lo, ctx, INT)
             hi = typer.constant(draft.hi, ctx, INT)
+            span = _joined(draft.lo.span, draft.hi.span)
             if lo > hi:
                 raise DomainError(f"empty range {lo}..{hi} for '{pname}' of '{decl.name}'",
-                                  draft.lo.span, "the lower bound is above the upper bound")
+                                  span, "the lower bound is above the upper bound, so no value "
+                                  "fits")
+            if draft.decl.in_state and not (INT32[0] <= lo and hi <= INT32[1]):
+                raise DomainError(f"the range {lo}..{hi} of '{pname}' of '{decl.name}' does not "
+                                  "fit a state slot", span,
+                                  "state values are 32-bit integers: -2**31..2**31-1")
             domains[pname] = (lo, hi)
     return domains
+
+
+def _joined(first: Span, last: Span) -> Span:
+    return Span(first.file, first.line, first.col, last.end_line, last.end_col)
 
 
 def _check_values(decl, tdrafts):
@@ -149,10 +182,16 @@ def _prior(decl, pname, raw, sym, typer) -> tuple[tuple[int, float], ...]:
                          decl.span, f"add `{pname}: ...` or a default on type {decl.type_name}")
     if value is None or (isinstance(value, str) and value.strip() == "uniform"):
         n = hi - lo + 1
+        if n > MAX_PRIOR:
+            raise DomainError(f"'{pname}' of '{decl.name}' has {n:,} possible values, too many "
+                              f"for a uniform prior (limit {MAX_PRIOR:,})",
+                              sym.types[decl.type_name].prop(pname).span,
+                              "narrow its range, or give the object a known value")
         return tuple((v, 1.0 / n) for v in range(lo, hi + 1))
     if isinstance(value, dict):
         return _explicit_prior(decl, pname, value, draft_ty, ctx, typer)
-    known = typer.constant(text.expression(value, decl.span), ctx, draft_ty)
+    known = typer.constant(_expression(value, decl.span), ctx, draft_ty,
+                           f"'{pname}' of '{decl.name}'")
     _in_domain(decl, pname, int(known), text.span_of(value, decl.span))
     return ((int(known), 1.0),)
 
@@ -160,9 +199,11 @@ def _prior(decl, pname, raw, sym, typer) -> tuple[tuple[int, float], ...]:
 def _explicit_prior(decl, pname, mapping, ty, ctx, typer):
     pairs, total = [], 0.0
     for key, prob in mapping.items():
-        v = int(typer.constant(text.expression(key, decl.span), ctx, ty))
+        v = int(typer.constant(text.expression(key, decl.span), ctx, ty,
+                               f"a value of the prior of '{pname}'"))
         _in_domain(decl, pname, v, text.span_of(key, decl.span))
-        p = float(typer.constant(text.expression(prob, decl.span), ctx))
+        p = float(typer.constant(text.expression(prob, decl.span), ctx, FLOAT,
+                                 f"the probability of {pname} = {key}"))
         if not math.isfinite(p) or p < 0:
             raise PriorError(f"probability {p} of {pname} = {key} for '{decl.name}' must be "
                              "a number >= 0", text.span_of(prob, decl.span))
@@ -170,9 +211,18 @@ def _explicit_prior(decl, pname, mapping, ty, ctx, typer):
         total += p
     if abs(total - 1.0) > PRIOR_TOLERANCE:
         raise PriorError(f"the prior of '{pname}' for '{decl.name}' sums to {total:g}, not 1",
-                         getattr(mapping, "span", decl.span),
+                         _mapping_span(mapping, decl.span),
                          "make the probabilities add up to 1")
     return tuple(sorted((v, p) for v, p in pairs if p > 0))
+
+
+def _mapping_span(mapping, fallback):
+    """From the first key to the last value (validation keeps keys located, not dicts)."""
+    if getattr(mapping, "span", None):
+        return mapping.span
+    first = text.span_of(next(iter(mapping), None))
+    last = text.span_of(list(mapping.values())[-1] if mapping else None) or first
+    return _joined(first, last) if first and last else fallback
 
 
 def _in_domain(decl, pname, v, span):

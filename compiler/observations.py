@@ -88,9 +88,10 @@ def _channels(schema: ir.ActionSchema, task: ir.TaskIR):
     if schema.oracle is not None:
         t = schema.oracle.target
         return f"answer {t.type_name}.{t.prop}", (oracle_channel(schema.oracle, task),)
-    if schema.observe is not None:
-        return f"{schema.name}: " + ", ".join(c.name for c in schema.observe), schema.observe
-    return "default", task.observe
+    chans = schema.observe if schema.observe is not None else task.observe
+    # Actions whose channels have the same names and values share their symbols, so
+    # `fallen=2` after a placement and after a store is one observation.
+    return "; ".join(f"{c.name} in {list(c.values)}" for c in chans) or "nothing", chans
 
 
 def symbol_names(task: ir.TaskIR, alphabet: Alphabet) -> list[str]:

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import difflib
+import math
 from dataclasses import dataclass, field, replace
 
 from ipu.dsl import ast
 
 from . import ir
 from .bounds import Bounds
-from .errors import (ArityError, CheckError, DerivedRecursionError, DomainError,
+from .errors import (ArityError, CascadeError, CheckError, DerivedRecursionError, DomainError,
                      TypeMismatchError, UnknownNameError)
 from .evaluate import Env, EvalError, NotConstant, evaluate
 from .types import BOOL, FLOAT, INT, Ty, enum, join_numeric, list_of, obj
@@ -18,6 +19,7 @@ BUILTINS = {"abs", "min", "max", "sqrt", "exp", "log", "floor", "ceil", "round",
             "float", "len", "pre"}
 AGGREGATES = {"all", "any", "exists", "count", "sum", "min", "max", "argmin", "argmax"}
 ORDERING = ("<", "<=", ">", ">=")
+MAX_LOOP = 100_000            # values one loop (or nested loops) may run over
 
 
 @dataclass(frozen=True)
@@ -63,6 +65,9 @@ class Symbols:
         self.derived_sigs: dict[str, DerivedSig] = {}
         self.derived: dict[str, ir.Derived] = {}
         self.horizon: int | None = None
+        self.objects_ready = False         # derived expressions need every object
+        self.broken: set[str] = set()          # declarations that failed (no cascades)
+        self._of_type: dict[str, list[int]] = {}
         self._next_vid = 0
 
     def new_var(self, name: str, ty: Ty, span) -> ir.Var:
@@ -72,9 +77,10 @@ class Symbols:
     def add_object(self, decl: ir.ObjectDecl) -> None:
         self.objects.append(decl)
         self.by_name[decl.name] = decl
+        self._of_type.setdefault(decl.type_name, []).append(decl.index)
 
     def objects_of(self, type_name: str) -> list[int]:
-        return [o.index for o in self.objects if o.type_name == type_name]
+        return list(self._of_type.get(type_name, ()))
 
     def static_value(self, index: int, prop: str):
         values = self.objects[index].values
@@ -121,21 +127,37 @@ class Typer:
 
     # ------------------------------------------------------------ entry points
 
-    def expr(self, node: ast.Node, ctx: Ctx, expect: Ty | None = None) -> ir.Expr:
+    def expr(self, node: ast.Node, ctx: Ctx, expect: Ty | None = None,
+             what: str | None = None) -> ir.Expr:
+        """Type ``node``; with ``expect``, convert to that type (``what`` names the value
+        in the message when it has the wrong type)."""
+        if expect is not None and expect.kind == "enum":
+            self._enum_value_name(node, ctx, expect)
         out = self._visit(node, ctx)
         if expect is not None:
-            out = self.coerce(out, expect, node)
+            out = self._expect(out, expect, node, what)
         return self.settle_enum(out)
 
-    def boolean(self, node: ast.Node, ctx: Ctx) -> ir.Expr:
+    def _expect(self, out: ir.Expr, ty: Ty, node, what: str | None) -> ir.Expr:
+        try:
+            return self.coerce(out, ty, node)
+        except TypeMismatchError as err:
+            if what is None or out.ty.kind == "enumlit":
+                raise
+            raise TypeMismatchError(f"{what} must be {a_type(ty)}, but this is "
+                                    f"{a_type(out.ty)}", err.span, err.hint) from None
+
+    def boolean(self, node: ast.Node, ctx: Ctx, what: str | None = None) -> ir.Expr:
+        """A condition; ``what`` names it in the message when it is not ``ctx.where``."""
         out = self.expr(node, ctx)
         if out.ty != BOOL:
-            raise TypeMismatchError(f"{ctx.where} must be true or false, but this is {out.ty}",
-                                    node.span, "compare it, e.g. `x > 0`")
+            raise TypeMismatchError(f"{what or ctx.where} must be true or false, but this is "
+                                    f"{a_type(out.ty)}", node.span, "compare it, e.g. `x > 0`")
         return out
 
-    def constant(self, node: ast.Node, ctx: Ctx, expect: Ty | None = None):
-        out = self.expr(node, replace(ctx, state=False, time=False), expect)
+    def constant(self, node: ast.Node, ctx: Ctx, expect: Ty | None = None,
+                 what: str | None = None):
+        out = self.expr(node, replace(ctx, state=False, time=False), expect, what)
         if not isinstance(out, (ir.Const, ir.ListConst)):
             raise CheckError(f"{ctx.where} must be known before planning (a constant "
                              "expression of parameters and static properties)", node.span)
@@ -154,6 +176,12 @@ class Typer:
             raise DomainError(err.message, err.span or e.span, err.hint) from None
         except (KeyError, IndexError):
             return e
+        except (OverflowError, ValueError) as err:     # e.g. int(1e308 * 10), float(2**2000)
+            raise DomainError(f"cannot compute this value: {err}", e.span,
+                              "keep numbers within about ±1.8e308") from None
+        if isinstance(value, complex):
+            raise DomainError("this has no real value (a negative number to a fractional "
+                              "power)", e.span, "use abs() or a whole-number exponent")
         if e.ty.kind == "list":
             return ir.ListConst(e.ty, e.span, tuple(value))
         return ir.Const(e.ty, e.span, value)
@@ -170,7 +198,33 @@ class Typer:
             return ir.Const(ty, e.span, values.index(e.value))
         if ty == FLOAT and e.ty == INT:
             return self.fold(ir.Func(FLOAT, e.span, "float", (e,)))
-        raise TypeMismatchError(f"expected {ty}, but this is {e.ty}", e.span)
+        raise TypeMismatchError(f"expected {a_type(ty)}, but this is {a_type(e.ty)}", e.span)
+
+    def _enum_value_name(self, node, ctx: Ctx, ty: Ty) -> None:
+        """Where an enum value is expected, an unknown bare name is a misspelt value."""
+        if isinstance(node, ast.Name) and not self.resolves(node.id, ctx):
+            values = self.sym.enums[ty.name]
+            raise UnknownNameError(f"'{node.id}' is not a value of enum {ty.name}", node.span,
+                                   suggest(node.id, values) or
+                                   f"the values are {', '.join(values)}")
+
+    def resolves(self, name: str, ctx: Ctx) -> bool:
+        """Whether visit_Name knows ``name`` here (without raising for it)."""
+        sym = self.sym
+        if ctx.self_obj is not None and sym.types[ctx.self_obj.type_name].prop(name):
+            return True
+        return (name in ctx.vars or name in ctx.extra or name in sym.params or name == "t"
+                or name in sym.derived_sigs or name in sym.by_name or name in sym.types
+                or bool(sym.enum_types_of(name)))
+
+    def _visit_beside(self, node, other, ctx: Ctx) -> ir.Expr:
+        """An operand compared with ``other``: an unknown name beside an enum is a
+        misspelt value of that enum, and is reported as such."""
+        if isinstance(node, ast.Name) and not self.resolves(node.id, ctx):
+            peer = self.settle_enum(self._visit(other, ctx))
+            if peer.ty.kind == "enum":
+                self._enum_value_name(node, ctx, peer.ty)
+        return self._visit(node, ctx)
 
     def settle_enum(self, e: ir.Expr) -> ir.Expr:
         """A bare enum value with no context: fine when exactly one enum has it."""
@@ -218,15 +272,27 @@ class Typer:
             return ir.Const(obj(o.type_name), n.span, o.index)
         if name == "t":
             if not ctx.time:
-                raise CheckError(f"t (the time step) cannot be used in {ctx.where}", n.span)
+                raise CheckError(f"t (the time step) cannot be used in {ctx.where}", n.span,
+                                 "t changes while the task runs; here only parameters and "
+                                 "static properties are known")
             return ir.Time(INT, n.span)
         if self.sym.enum_types_of(name):
             return ir.Const(Ty("enumlit", name), n.span, name)
+        if name in self.sym.broken:
+            raise CascadeError(f"'{name}' has an error in its declaration", n.span)
         if name in self.sym.types:
             raise TypeMismatchError(f"'{name}' is a type, not a value", n.span,
                                     f"loop over its objects: `... for x in {name}`")
-        raise UnknownNameError(f"unknown name '{name}'", n.span,
-                               suggest(name, self.sym.visible_names(ctx)))
+        known = [v for v in self.sym.visible_names(ctx) if v not in self._typing_derived]
+        raise UnknownNameError(f"unknown name '{name}'", n.span, self._property_of_var(name, ctx)
+                               or suggest(name, known) or _in_scope(ctx))
+
+    def _property_of_var(self, name: str, ctx: Ctx) -> str | None:
+        """`fixed` where `b.fixed` was meant."""
+        for var in ctx.vars.values():
+            if var.ty.kind == "obj" and self.sym.types[var.ty.name].prop(name) is not None:
+                return f"did you mean '{var.name}.{name}'?"
+        return None
 
     def _self_prop(self, name, ctx, n):
         decl = self.sym.types[ctx.self_obj.type_name].prop(name)
@@ -243,14 +309,17 @@ class Typer:
             return self.coerce(lit, enum(n.obj.id), n)
         base = self._visit(n.obj, ctx)
         if base.ty.kind != "obj":
-            raise TypeMismatchError(f"'.{n.name}' needs an object, but this is {base.ty}",
+            raise TypeMismatchError(f"'.{n.name}' needs an object, but this is {a_type(base.ty)}",
                                     n.obj.span)
         decl = self.sym.types[base.ty.name].prop(n.name)
         if decl is None:
             names = [p.name for p in self.sym.types[base.ty.name].props]
+            owners = [t for t, d in self.sym.types.items() if d.prop(n.name) is not None]
+            hint = suggest(n.name, names) or properties_hint(base.ty.name, names)
+            if owners and not suggest(n.name, names):
+                hint = f"'{n.name}' is a property of type {owners[0]}; {hint}"
             raise UnknownNameError(f"unknown property '{n.name}' of type {base.ty.name}",
-                                   n.name_span or n.span,
-                                   suggest(n.name, names) or f"its properties are {', '.join(names)}")
+                                   n.name_span or n.span, hint)
         if decl.in_state and not ctx.state:
             raise CheckError(f"{decl.name} is {'dynamic' if decl.dynamic else decl.observability}"
                              f", so it cannot be used in {ctx.where}", n.span,
@@ -279,7 +348,8 @@ class Typer:
     def visit_Index(self, n, ctx):
         base = self._visit(n.base, ctx)
         if base.ty.kind != "list":
-            raise TypeMismatchError(f"only lists can be indexed, not {base.ty}", n.base.span)
+            raise TypeMismatchError(f"only lists can be indexed, not {a_type(base.ty)}",
+                                    n.base.span)
         index = self.coerce(self._visit(n.index, ctx), INT, n)
         return self.fold(ir.Index(base.ty.elem, n.span, base, index))
 
@@ -289,15 +359,18 @@ class Typer:
         x = self.settle_enum(self._visit(n.operand, ctx))
         if n.op == "not":
             if x.ty != BOOL:
-                raise TypeMismatchError(f"'not' needs true or false, but this is {x.ty}", n.span)
+                raise TypeMismatchError(f"'not' needs true or false, but this is {a_type(x.ty)}",
+                                        n.span)
             return self.fold(ir.Unary(BOOL, n.span, "not", x))
         self._need_number(x, n.op, n.operand)
         return x if n.op == "+" else self.fold(ir.Unary(x.ty, n.span, "-", x))
 
     def _need_number(self, x: ir.Expr, op: str, node):
         if not x.ty.numeric:
-            hint = "count true things with count(...) or `1 if c else 0`" if x.ty == BOOL else None
-            raise TypeMismatchError(f"'{op}' needs numbers, but this is {x.ty}", node.span, hint)
+            hint = "count true things with count(...) or `1 if c else 0`" if x.ty == BOOL else \
+                self.mismatch_hint(x.ty, INT)
+            raise TypeMismatchError(f"'{op}' needs numbers, but this is {a_type(x.ty)}", node.span,
+                                    hint)
 
     def visit_BinOp(self, n, ctx):
         a = self.settle_enum(self._visit(n.left, ctx))
@@ -310,25 +383,27 @@ class Typer:
         ty = FLOAT if n.op == "/" else join_numeric(a.ty, b.ty)
         if n.op == "**" and ty == INT and not (isinstance(b, ir.Const) and b.value >= 0):
             ty = FLOAT
+        if n.op == "**" and ty == INT and isinstance(a, ir.Const) and isinstance(b, ir.Const):
+            _check_power(a.value, b.value, n.span)
         return self.fold(ir.Bin(ty, n.span, n.op, a, b))
 
     def visit_BoolOp(self, n, ctx):
         a, b = self._visit(n.left, ctx), self._visit(n.right, ctx)
         for side, node in ((a, n.left), (b, n.right)):
             if side.ty != BOOL:
-                raise TypeMismatchError(f"'{n.op}' needs true or false, but this is {side.ty}",
-                                        node.span)
+                raise TypeMismatchError(f"'{n.op}' needs true or false, but this is "
+                                        f"{a_type(side.ty)}", node.span)
         return self.fold(ir.Logic(BOOL, n.span, n.op, a, b))
 
     def visit_IfElse(self, n, ctx):
-        cond = self.boolean(n.cond, ctx)
+        cond = self.boolean(n.cond, ctx, "the condition of `x if condition else y`")
         a, b = self._visit(n.then, ctx), self._visit(n.other, ctx)
         a, b = self._unify(a, b, n)
         if isinstance(cond, ir.Const):
             return a if cond.value else b
         return self.fold(ir.Cond(a.ty, n.span, cond, a, b))
 
-    def _unify(self, a, b, n):
+    def _unify(self, a, b, n, verb="combine"):
         if a.ty.kind == "enumlit" and b.ty.kind == "enum":
             return self.coerce(a, b.ty, n), b
         if b.ty.kind == "enumlit" and a.ty.kind == "enum":
@@ -338,22 +413,35 @@ class Typer:
             ty = join_numeric(a.ty, b.ty)
             return self.coerce(a, ty, n), self.coerce(b, ty, n)
         if a.ty != b.ty:
-            raise TypeMismatchError(f"cannot combine {a.ty} and {b.ty}", n.span)
+            raise TypeMismatchError(f"cannot {verb} {a.ty} {'with' if verb == 'compare' else 'and'}"
+                                    f" {b.ty}", n.span, self.mismatch_hint(a.ty, b.ty))
         return a, b
+
+    def mismatch_hint(self, a: Ty, b: Ty) -> str | None:
+        enums = [t for t in (a, b) if t.kind == "enum"]
+        if enums and {a.kind, b.kind} & {"int", "float"}:
+            values = self.sym.enums[enums[0].name]
+            return f"enum values are names, not numbers: {', '.join(values)}"
+        if {a.kind, b.kind} & {"obj"} and a.kind != b.kind:
+            return "an object is not a value: use one of its properties, as in obj.prop"
+        return None
 
     def visit_Compare(self, n, ctx):
         terms = [n.first, *n.rest]
         parts = []
-        left = self._visit(n.first, ctx)
-        for op, node in zip(n.ops, n.rest):
+        left = self._visit_beside(n.first, n.rest[0], ctx)
+        for op, node, before in zip(n.ops, n.rest, terms):
             if op in ("in", "not in"):
                 parts.append(self._membership(left, op, node, ctx, n))
                 left = None
                 continue
-            right = self._visit(node, ctx)
-            a, b = self._unify(left, right, n)
+            if left is None:
+                raise TypeMismatchError("`in` must end a comparison chain", node.span,
+                                        "write two comparisons joined by `and`")
+            right = self._visit_beside(node, before, ctx)
+            a, b = self._unify(left, right, n, "compare")
             if op in ORDERING and not a.ty.numeric:
-                raise TypeMismatchError(f"'{op}' compares numbers, not {a.ty}", n.span)
+                raise TypeMismatchError(f"'{op}' compares numbers, not {a_type(a.ty)}", n.span)
             parts.append(self.fold(ir.Cmp(BOOL, n.span, op, a, b)))
             left = right
         if left is None and len(parts) < len(n.ops):
@@ -374,7 +462,7 @@ class Typer:
             if left.ty.kind == "enumlit" and items and items[0].ty.kind == "enum":
                 left = self.coerce(left, items[0].ty, n)
             left = self.settle_enum(left)
-            items = tuple(self._unify(left, i, n)[1] for i in items)
+            items = tuple(self._unify(left, i, n, "compare")[1] for i in items)
             return self.fold(ir.InSet(BOOL, n.span, left, items, negate))
         raise TypeMismatchError("`in` needs a range lo..hi or a tuple (a, b, ...)", node.span)
 
@@ -390,6 +478,8 @@ class Typer:
         if n.func in BUILTINS:
             args = [self.settle_enum(self._visit(a, ctx)) for a in n.args]
             return self._builtin(n, args)
+        if n.func in self.sym.broken:
+            raise CascadeError(f"'{n.func}' has an error in its declaration", n.span)
         if n.func in AGGREGATES:
             raise TypeMismatchError(f"{n.func}() needs a generator: "
                                     f"{n.func}(x.prop for x in type)", n.span)
@@ -431,7 +521,12 @@ class Typer:
         return self.fold(ir.Func(ty, n.span, n.func, tuple(args)))
 
     def _call_derived(self, name, arg_nodes, n, ctx):
-        d = self.derive(name)
+        if not self.sym.objects_ready:
+            raise CheckError(f"derived expression '{name}' cannot be used in {ctx.where}: "
+                             "the objects do not exist yet when it is computed", n.span,
+                             "use parameters here (derived expressions are for formulas "
+                             "about objects)")
+        d = self.derive(name, n.span)
         sig = self.sym.derived_sigs[name]
         if len(arg_nodes) != len(d.params):
             raise ArityError(f"{name} takes {len(d.params)} argument"
@@ -446,16 +541,19 @@ class Typer:
             args.append(self.coerce(self._visit(node, ctx), var.ty, node))
         return self.fold(ir.Call(d.body.ty, n.span, name, tuple(args)))
 
-    def derive(self, name: str) -> ir.Derived:
-        """Type a derived expression on first use (and detect recursion)."""
+    def derive(self, name: str, at=None) -> ir.Derived:
+        """Type a derived expression on first use (and detect recursion).
+
+        ``at`` is the span of the use; a recursive use is reported there."""
         if name in self.sym.derived:
             return self.sym.derived[name]
         sig = self.sym.derived_sigs[name]
         if name in self._typing_derived:
             cycle = " → ".join(self._typing_derived[self._typing_derived.index(name):] + [name])
             raise DerivedRecursionError(f"derived expression '{name}' depends on itself "
-                                        f"({cycle})", sig.span,
-                                        "derived expressions cannot be recursive")
+                                        f"({cycle})", at or sig.span,
+                                        "derived expressions cannot be recursive; "
+                                        f"'{name}' is declared at {sig.span}")
         self._typing_derived.append(name)
         try:
             ctx = Ctx(f"derived '{name}'", pre=True,
@@ -476,12 +574,18 @@ class Typer:
             raise UnknownNameError(f"unknown aggregate '{n.func}'", n.span,
                                    suggest(n.func, AGGREGATES) or
                                    "aggregates: " + ", ".join(sorted(AGGREGATES)))
-        gens, inner = [], ctx
+        gens, inner, size = [], ctx, 1
         for g in n.gens:
             var, src = self.generator(g.var, g.source, inner, g.span)
             gens.append((var, src))
             inner = inner.with_var(var)
-        cond = self.boolean(n.cond, inner) if n.cond is not None else None
+            size *= len(self.sym.objects_of(src.type_name)) if src.type_name else \
+                max(src.bound[1] - src.bound[0] + 1, 0)
+        if size > MAX_LOOP:
+            raise DomainError(f"these loops may run over {size:,} combinations "
+                              f"(limit {MAX_LOOP:,})", n.span, "loop over fewer values")
+        cond = self.boolean(n.cond, inner, f"the filter after 'if' in {n.func}()") \
+            if n.cond is not None else None
         body = self._agg_body(kind, n, inner)
         default = self._agg_default(kind, n, ctx, body, gens, cond)
         return self.fold(ir.Agg(self._agg_type(kind, body, gens), n.span, kind,
@@ -503,6 +607,10 @@ class Typer:
             if blo is None or bhi is None:
                 raise DomainError("the bounds of this range are not known before planning",
                                   source.span, "bound it by parameters or property domains")
+            if bhi[1] - blo[0] + 1 > MAX_LOOP:
+                raise DomainError(f"this loop may run over {bhi[1] - blo[0] + 1:,} values "
+                                  f"(limit {MAX_LOOP:,})", source.span,
+                                  "narrow the range; every step of planning runs the loop")
             return self.sym.new_var(name, INT, span), ir.Source(lo=lo, hi=hi,
                                                                 bound=(blo[0], bhi[1]))
         if isinstance(source, ast.Name):
@@ -511,16 +619,23 @@ class Typer:
         raise TypeMismatchError("a loop runs over a type, an enum or a range lo..hi", source.span)
 
     def _agg_body(self, kind, n, ctx):
-        if kind == "count":
-            if isinstance(n.body, ast.Name) and n.body.id in ctx.vars:
-                return None
-            return self.boolean(n.body, ctx)
-        if kind in ("all", "any"):
-            return self.boolean(n.body, ctx)
+        if kind == "count" and isinstance(n.body, ast.Name) and n.body.id in ctx.vars:
+            return None
+        if kind in ("count", "all", "any"):
+            body = self.settle_enum(self._visit(n.body, ctx))
+            if body.ty != BOOL:
+                g = n.gens[0]
+                src = g.source.id if isinstance(g.source, ast.Name) else "lo..hi"
+                hint = f"count with a filter: count({g.var} for {g.var} in {src} if condition)" \
+                    if kind == "count" else "compare it, e.g. `x > 0`"
+                raise TypeMismatchError(f"{n.func}() needs a condition (true or false) before "
+                                        f"'for', but this is {a_type(body.ty)}", n.body.span, hint)
+            return body
         body = self.settle_enum(self._visit(n.body, ctx))
         if not body.ty.numeric:
-            hint = "count true things with count(...)" if body.ty == BOOL else None
-            raise TypeMismatchError(f"{kind}() needs numbers, but this is {body.ty}",
+            hint = "count true things with count(x for x in T if condition)" \
+                if body.ty == BOOL else None
+            raise TypeMismatchError(f"{kind}() needs numbers, but this is {a_type(body.ty)}",
                                     n.body.span, hint)
         return body
 
@@ -556,6 +671,32 @@ class Typer:
         if kind in ("argmin", "argmax"):
             return gens[0][0].ty
         return body.ty
+
+
+def properties_hint(type_name: str, names: list[str]) -> str:
+    if len(names) == 1:
+        return f"the only property of type {type_name} is {names[0]}"
+    return f"the properties of type {type_name} are {', '.join(names) or 'none'}"
+
+
+def a_type(ty: Ty) -> str:
+    """'an int', 'a float', 'an enum color', 'an object of type box'."""
+    text = str(ty)
+    return text if ty.kind == "enumlit" else f"{'an' if text[0] in 'aeiou' else 'a'} {text}"
+
+
+def _check_power(base: int, exponent: int, span) -> None:
+    """An integer power is computed exactly; refuse one too big to ever be used."""
+    if abs(base) > 1 and exponent * math.log2(abs(base)) > 63:
+        raise DomainError(f"{base} ** {exponent} is too large", span,
+                          "integers go up to 2**63; use a float base (2.0 ** n) for big numbers")
+
+
+def _in_scope(ctx: Ctx) -> str:
+    names = [v for v in ctx.vars if not v.startswith("__")]      # "__obj": the checker's own
+    if names:
+        return f"the variables here are {', '.join(names)}"
+    return "it is not a parameter, object, derived expression or enum value"
 
 
 def _head(name, params):

@@ -103,3 +103,34 @@ class ExactSolver:
             q += self.gamma * mass * self.value(child)
             kids[obs] = child
         return q, kids
+
+
+def exact_graph(result: ExactResult, model, max_width: int = 10_000):
+    """The optimal policy as a layered graph: layer t holds the beliefs reachable at t."""
+    from .graph import PolicyGraph
+    layers = [[result.root]]
+    while True:
+        following, seen = [], set()
+        for key in layers[-1]:
+            _, kids = result.policy[key]
+            for child in kids.values():
+                if child not in seen and result.policy[child][0] >= 0:
+                    seen.add(child)
+                    following.append(child)
+        if not following:
+            break
+        layers.append(following)
+    width = max(len(layer) for layer in layers)
+    if width > max_width:
+        raise MemoryError(f"the optimal policy has {width} beliefs at one time step")
+    N = len(layers)
+    action = np.zeros((N, width), np.int32)
+    nxt = np.zeros((N, width, model.n_obs), np.int32)
+    for t, layer in enumerate(layers):
+        index_next = {key: i for i, key in enumerate(layers[t + 1])} if t + 1 < N else {}
+        for i, key in enumerate(layer):
+            a, kids = result.policy[key]
+            action[t, i] = max(a, 0)
+            for obs, child in kids.items():
+                nxt[t, i, obs] = index_next.get(child, 0)
+    return PolicyGraph(action, nxt, np.zeros((N, width)), np.zeros((N, width)), False)

@@ -4,12 +4,20 @@ Spaan & Vlassis, "Perseus: Randomized point-based value iteration for POMDPs", J
 24 (2005). A fixed belief set is gathered by random walks from the start belief; each
 stage backs up randomly chosen beliefs until every belief of the set has improved (or
 kept) its value, so one stage costs far fewer backups than beliefs. Stages repeat until
-no belief improves by more than ``epsilon``.
+the Bellman residual on the belief set is below ``epsilon``. The start is the value of
+the blind policies (repeat one action forever), a lower bound, so every vector is the
+value of a real conditional plan.
 
 >>> from ipu.runtime.pbvi import solve_perseus, evaluate_alpha_policy
 >>> result = solve_perseus(flat, rng=np.random.default_rng(0))     # flat: a FlatModel
 >>> result.value                                                   # at the start belief
 >>> evaluate_alpha_policy(flat, result.policy, episodes=2000, rng=np.random.default_rng(1))
+
+Each vector remembers its plan: its action and, per observation, the vector of the
+previous stage to continue with. Following those plans from the start (``mode="plan"``)
+earns ``result.value`` in expectation. Acting greedily on the final vectors
+(``mode="greedy"``) can do worse off the belief set: Perseus keeps only vectors that are
+best somewhere on it (RockSample(4,4): 18.0 by plan, about 16 greedily).
 
 Transitions stay sparse; observations, rewards and the per-stage projections
 G[a, o, s, k] are dense, which suits the small models ``ipu export`` produces (up to a
@@ -28,10 +36,17 @@ MAX_STATES = 5000
 
 @dataclass(frozen=True)
 class AlphaPolicy:
-    """A value function as alpha vectors, each with the action of its backup."""
+    """Alpha vectors with their actions, and the plan graph behind them.
+
+    ``nodes[k]`` is the plan node of vector k. A node has an action and, per
+    observation, a next node (``plan_next``); the blind plans loop on themselves.
+    """
 
     alphas: np.ndarray                # [K, S]
     actions: np.ndarray               # [K] action indices
+    nodes: np.ndarray                 # [K] node of each vector
+    plan_action: np.ndarray           # [N] action of each node
+    plan_next: np.ndarray             # [N, n_obs] next node per observation
 
     def value(self, belief: np.ndarray) -> float:
         return float(np.max(self.alphas @ belief))
@@ -46,6 +61,7 @@ class PerseusResult:
     policy: AlphaPolicy
     stages: int
     converged: bool
+    residual: float                   # max over the belief set of what one backup gains
     backups: int
     n_beliefs: int
     seconds: float
@@ -170,7 +186,7 @@ def _sample(rng, p) -> int:
 
 
 def blind_policies(d: _Model, tolerance: float = 1e-9) -> np.ndarray:
-    """The value of repeating one action forever, per action: a safe lower bound."""
+    """The value of repeating one action forever, per action: a lower bound."""
     V = np.zeros_like(d.R)
     for _ in range(100_000):
         nxt = d.R + d.gamma * np.array([T.right(v[:, None])[:, 0] for T, v in zip(d.T, V)])
@@ -180,76 +196,125 @@ def blind_policies(d: _Model, tolerance: float = 1e-9) -> np.ndarray:
     return V
 
 
-def _projections(d: _Model, V: np.ndarray) -> np.ndarray:
-    """G[a, o, s, k] = Σ_s' T[a, s, s'] · O[a, s', o] · V[k, s']: fixed during a stage."""
+def projections(d: _Model, V: np.ndarray) -> np.ndarray:
+    """G[s, a, o, k] = Σ_s' T[a, s, s'] · O[a, s', o] · V[k, s']: fixed during a stage.
+
+    States first, so the rows of a belief's support are one contiguous block.
+    """
     A, S, n_obs = d.O.shape
-    G = np.empty((A, n_obs, S, len(V)))
+    G = np.empty((S, A, n_obs, len(V)))
     for a in range(A):
         for o in range(n_obs):
-            G[a, o] = d.T[a].right(d.O[a, :, o, None] * V.T)
+            G[:, a, o, :] = d.T[a].right(d.O[a, :, o, None] * V.T)
     return G
 
 
-def backup(d: _Model, G: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, int]:
-    """The best new alpha vector at belief b, and its action."""
+def backup(d: _Model, G: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, int, np.ndarray]:
+    """The best new vector at belief b, its action, and per observation the index of
+    the vector it continues with."""
+    S, A, n_obs, K = G.shape
     sup = np.flatnonzero(b)                                   # beliefs are mostly sparse
-    scores = np.einsum("s,aosk->aok", b[sup], G[:, :, sup, :])
+    scores = (b[sup] @ G[sup].reshape(len(sup), -1)).reshape(A, n_obs, K)
     best = np.argmax(scores, axis=2)                          # [A, n_obs]
-    A, n_obs = best.shape
-    chosen = G[np.arange(A)[:, None], np.arange(n_obs)[None, :], :, best]  # [A, n_obs, S]
-    alphas = d.R + d.gamma * chosen.sum(axis=1)
+    chosen = G[:, np.arange(A)[:, None], np.arange(n_obs)[None, :], best]   # [S, A, n_obs]
+    alphas = d.R + d.gamma * chosen.sum(axis=2).T
     a = int(np.argmax(alphas @ b))
-    return alphas[a], a
+    return alphas[a], a, best[a]
 
 
-def solve_perseus(flat, n_beliefs: int = 1000, epsilon: float = 1e-4,
-                  max_stages: int = 2000, rng: np.random.Generator | None = None,
+def support_groups(B: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Beliefs grouped by their support: (belief indices, support states) per group."""
+    groups: dict[bytes, list[int]] = {}
+    nonzero = B > 0
+    for i, row in enumerate(nonzero):
+        groups.setdefault(np.packbits(row).tobytes(), []).append(i)
+    return [(np.array(rows), np.flatnonzero(nonzero[rows[0]])) for rows in groups.values()]
+
+
+def backed_up_values(d: _Model, G: np.ndarray, B: np.ndarray, groups=None) -> np.ndarray:
+    """max_a [R(b, a) + γ Σ_o max_k b·G[:, a, o, k]] for every belief of B at once."""
+    S, A, n_obs, K = G.shape
+    out = np.empty(len(B))
+    for rows, sup in groups or support_groups(B):
+        scores = (B[np.ix_(rows, sup)] @ G[sup].reshape(len(sup), -1)).reshape(-1, A, n_obs, K)
+        q = B[rows] @ d.R.T + d.gamma * scores.max(axis=3).sum(axis=2)
+        out[rows] = q.max(axis=1)
+    return out
+
+
+class _Plans:
+    """The growing plan graph: node → (action, next node per observation)."""
+
+    def __init__(self, n_actions: int, n_obs: int):
+        self.action = list(range(n_actions))                  # the blind plans first
+        self.next = [[a] * n_obs for a in range(n_actions)]
+
+    def add(self, a: int, successors) -> int:
+        self.action.append(a)
+        self.next.append(list(successors))
+        return len(self.action) - 1
+
+
+def solve_perseus(flat, n_beliefs: int = 1000, epsilon: float = 1e-3,
+                  max_stages: int = 5000, rng: np.random.Generator | None = None,
                   time_limit: float | None = None, beliefs: np.ndarray | None = None
                   ) -> PerseusResult:
-    """Perseus from the blind-policy lower bound until no belief improves by ``epsilon``."""
+    """Perseus until the Bellman residual on the belief set is below ``epsilon``.
+
+    The residual (the most any belief could still gain from one full backup) is only
+    computed when a stage gains less than ``epsilon``: a stage alone can gain nothing
+    by chance, when its first random belief is one the current vectors already suit.
+    """
     t0 = time.perf_counter()
     rng = rng if rng is not None else np.random.default_rng(0)
     d = _Model.of(flat)
     B = beliefs if beliefs is not None else collect_beliefs(d, n_beliefs, rng)
     V = blind_policies(d)
-    acts = np.arange(len(V))
+    plans = _Plans(*d.R.shape[:1], d.O.shape[2])
+    nodes = np.arange(len(V))
     values = np.max(B @ V.T, axis=1)
-    history, backups, converged, stage = [], 0, False, 0
-    for stage in range(1, max_stages + 1):
-        V, acts, new_values, n = _stage(d, B, V, acts, values, rng)
+    groups = support_groups(B)
+    history, backups, converged, residual, stage = [], 0, False, np.inf, 0
+    while stage < max_stages:
+        G = projections(d, V)
+        V_new, nodes_new, new_values, n = _stage(d, G, B, V, nodes, values, plans, rng)
         backups += n
         gain = float(np.max(new_values - values))
-        values = new_values
-        history.append(float(np.max(V @ d.start)))
         if gain < epsilon:
-            converged = True
-            break
+            residual = float(np.max(backed_up_values(d, G, B, groups) - values))
+            if residual < epsilon:
+                converged = True
+                break
+        V, nodes, values = V_new, nodes_new, new_values
+        stage += 1
+        history.append(float(np.max(V @ d.start)))
         if time_limit is not None and time.perf_counter() - t0 > time_limit:
             break
-    policy = AlphaPolicy(V, acts)
-    return PerseusResult(policy.value(d.start), policy, stage, converged, backups, len(B),
-                         time.perf_counter() - t0, history)
+    policy = AlphaPolicy(V, np.array(plans.action)[nodes], nodes, np.array(plans.action),
+                         np.array(plans.next, dtype=np.int64))
+    return PerseusResult(policy.value(d.start), policy, stage, converged, residual,
+                         backups, len(B), time.perf_counter() - t0, history)
 
 
-def _stage(d, B, V, acts, values, rng):
+def _stage(d, G, B, V, nodes, values, plans: _Plans, rng, tol: float = 1e-9):
     """One Perseus stage: back up random not-yet-improved beliefs until none is left."""
-    G = _projections(d, V)
-    new_V, new_acts = [], []
+    new_V, new_nodes = [], []
     new_values = np.full(len(B), -np.inf)
     todo = np.arange(len(B))
-    n = 0
     while len(todo):
         i = int(rng.choice(todo))
-        alpha, a = backup(d, G, B[i])
-        n += 1
-        if alpha @ B[i] < values[i]:           # no better here: keep the old best vector
+        alpha, a, succ = backup(d, G, B[i])
+        if alpha @ B[i] >= values[i]:
+            node = plans.add(a, nodes[succ])
+        else:                                  # no better here: keep the old best vector
             k = int(np.argmax(V @ B[i]))
-            alpha, a = V[k], int(acts[k])
+            alpha, node = V[k], nodes[k]
         new_V.append(alpha)
-        new_acts.append(a)
+        new_nodes.append(node)
         new_values = np.maximum(new_values, B @ alpha)
-        todo = np.flatnonzero(new_values < values)
-    return np.array(new_V), np.array(new_acts), new_values, n
+        new_values[i] = max(new_values[i], values[i])     # rounding must not keep i
+        todo = np.flatnonzero(new_values < values - tol * (1 + np.abs(values)))
+    return np.array(new_V), np.array(new_nodes), new_values, len(new_V)
 
 
 # ---------------------------------------------------------------- evaluation
@@ -257,12 +322,18 @@ def _stage(d, B, V, acts, values, rng):
 
 def evaluate_alpha_policy(flat, policy: AlphaPolicy, episodes: int = 1000,
                           rng: np.random.Generator | None = None, steps: int | None = None,
-                          tolerance: float = 1e-2) -> tuple[float, float]:
-    """Mean discounted return of the policy by simulation, and its 95% half-width.
+                          tolerance: float = 1e-2, mode: str = "plan"
+                          ) -> tuple[float, float]:
+    """Mean discounted return by simulation, and its 95% half-width.
 
+    ``mode="plan"`` follows the plan of the best vector at the start (no beliefs
+    needed); its expected return is the solver's value. ``mode="greedy"`` tracks the
+    belief and takes the action of the best final vector at every step.
     Episodes run until an absorbing zero-reward state (a terminal one of the export) or
     until the discount makes the rest worth less than ``tolerance``.
     """
+    if mode not in ("greedy", "plan"):
+        raise ValueError(f"mode must be greedy or plan, not {mode!r}")
     rng = rng if rng is not None else np.random.default_rng(0)
     d = _Model.of(flat)
     if steps is None:
@@ -270,21 +341,28 @@ def evaluate_alpha_policy(flat, policy: AlphaPolicy, episodes: int = 1000,
         steps = max(1, int(np.ceil(np.log(tolerance / scale) / np.log(d.gamma))))
     done_state = _absorbing(d)
     s = _sample_rows(rng, np.tile(d.start, (episodes, 1)))
-    b = np.tile(d.start, (episodes, 1))
+    b = np.tile(d.start, (episodes, 1)) if mode == "greedy" else None
+    node = np.full(episodes, policy.nodes[np.argmax(policy.alphas @ d.start)])
     ret = np.zeros(episodes)
     live = ~done_state[s]
     for t in range(steps):
         idx = np.flatnonzero(live)
         if not len(idx):
             break
-        a = policy.actions[np.argmax(b[idx] @ policy.alphas.T, axis=1)]
+        if mode == "greedy":
+            a = policy.actions[np.argmax(b[idx] @ policy.alphas.T, axis=1)]
+        else:
+            a = policy.plan_action[node[idx]]
         ret[idx] += d.gamma ** t * d.R[a, s[idx]]
         for act in np.unique(a):
             e = idx[a == act]
             s2 = d.T[act].sample(rng, s[e])
             o = _sample_rows(rng, d.O[act, s2])
-            nxt = d.T[act].left(b[e]) * d.O[act][:, o].T
-            b[e] = nxt / nxt.sum(axis=1, keepdims=True)
+            if mode == "greedy":
+                nxt = d.T[act].left(b[e]) * d.O[act][:, o].T
+                b[e] = nxt / nxt.sum(axis=1, keepdims=True)
+            else:
+                node[e] = policy.plan_next[node[e], o]
             s[e] = s2
         live[idx] = ~done_state[s[idx]]
     half = 1.96 * ret.std(ddof=1) / np.sqrt(episodes) if episodes > 1 else float("inf")

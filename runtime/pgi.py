@@ -35,7 +35,7 @@ class PGISettings:
     iterations: int = 30
     seed: int = 0
     epsilon: float = 1e-6            # converged when the value gains less than this ...
-    patience: int = 3                # ... for this many iterations in a row
+    patience: int = 5                # ... for this many iterations in a row
     periodic: bool | None = None     # None: periodic when the task has neither goal nor horizon
     periods: int = 0                 # forward periods of a periodic graph (0: from gamma)
     objective: str = "reward"        # reward | constraint | thesis
@@ -98,7 +98,7 @@ def plan_pgi(model, settings: PGISettings, progress=None) -> PlanResult:
                 continue
         gain = value - history[-2][1] if len(history) > 1 else np.inf
         stall = stall + 1 if abs(gain) < settings.epsilon else 0
-        if changed == 0 or stall >= settings.patience:
+        if stall >= settings.patience:
             converged = True
             break
     value, cvalue = best_key[1], best_key[0]

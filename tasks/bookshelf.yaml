@@ -4,7 +4,14 @@
 #
 #   ipu check tasks/bookshelf.yaml
 #   ipu plan  tasks/bookshelf.yaml --solver exact
-#   ipu plan  tasks/bookshelf.yaml -p questions=0 -p damage_probability=0.5
+#   ipu plan  tasks/bookshelf.yaml -p questions=0
+#
+# Exact optimal values (reward only, the constraint ignored; horizon 12, discount 0.9),
+# for regression tests of solvers:
+#   defaults (damage 0.5, 1 question, reliability 0.9)  value 51.43  success 0.795
+#   -p questions=0                                      value 46.91  success 0.664
+#   -p damage_probability=0                             value 63.56  success 0.938
+# (0.938 = 15/16: only the all-tall configuration cannot be shelved.)
 #
 # Why information matters here: the two high shelves hold only 3 books, so at least one
 # book must go on the low middle shelf, and only a short book fits there. The robot can
@@ -29,7 +36,7 @@ params:
     doc: Prior probability that a book is tall, the same for every book.
   damage_probability:
     type: float
-    default: 0.2
+    default: 0.5
     doc: Probability that pushing a tall book into the low shelf damages it (the trial fails).
   answer_reliability:
     type: float

@@ -14,6 +14,13 @@
 #   ipu plan  tasks/box_stacking.yaml -p boxes=6 --prefs tasks/prefs/no_yellow_on_level_1.yaml  E9
 #   ipu plan  tasks/box_stacking.yaml -p boxes=6 --prefs tasks/prefs/fixed_final_levels.yaml    E10
 #   ipu plan  tasks/box_stacking.yaml -p setting=robot -p height_limit=1 -p questions=1      E11
+#
+# Exact optimal values of this file (reference interpreter, belief-tree search), for
+# regression tests of solvers; the thesis reports 1.5 actions for 2 boxes:
+#   -p boxes=2  95.00 (1.50 actions)    -p boxes=3  79.20 (3.25)    -p boxes=4  69.64 (4.50)
+#   -p boxes=4 -p height_limit=1  64.23      with -p questions=2  68.44
+#   -p boxes=4 -p height_limit=0  20.25      with -p questions=3  62.33
+#   -p boxes=5 -p height_limit=1  50.63
 
 ipu: 1
 task: box_stacking
@@ -174,7 +181,9 @@ types:
       x:
         type: int in -overhang..base_length - 1 + overhang
         default: 0
-        doc: Left edge. Meaningless in storage, where it is kept at 0 so equal situations are equal states.
+        doc: >
+          Left edge. Meaningless in storage, where it is kept at 0 so that equal
+          situations are equal states.
       level:
         type: int in -1..boxes - 1
         default: -1
@@ -202,6 +211,8 @@ objects:
   # basic and weights: boxes - 1 equal boxes. Ids 2..known_coins have known coins, so
   # they form their own group; the index offsets keep ids and colours counting on
   # across the two groups (movable box number m = id - 2 is yellow when m < yellow_boxes).
+  # In an object's values a bare name is a parameter: `cells: ... else cells` sets the
+  # box property cells to the parameter cells.
   known:
     if: setting in (basic, weights) and known_coins >= 2
     type: box

@@ -1,0 +1,257 @@
+"""`ipu plan`, `ipu simulate`, `ipu graph`: plan a policy, evaluate it, draw it."""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+from .commands import add_task_options, load_checked
+from .report import EXIT_BAD_INPUT, EXIT_OK, print_warnings
+
+SOLVERS = ("pgi", "cpgi", "exact", "random")
+
+
+class BadPlanInput(Exception):
+    """(message, hint) for a request the planner cannot serve."""
+
+
+# ---------------------------------------------------------------- plan
+
+
+def add_plan(sub) -> None:
+    p = sub.add_parser("plan", help="plan a policy graph and write a policy file",
+                       description="Plan offline with policy graph improvement (pgi), its "
+                       "constrained variant (cpgi), the exact solver for small deterministic "
+                       "tasks (exact), or the random baseline (random).",
+                       epilog="example: ipu plan tasks/box_stacking.yaml -p boxes=6 -o p.json")
+    add_task_options(p)
+    p.add_argument("--solver", choices=SOLVERS, default="pgi")
+    p.add_argument("--length", type=int, default=15, metavar="N", help="policy length N")
+    p.add_argument("--width", type=int, default=15, metavar="M", help="nodes per layer M")
+    p.add_argument("--particles", type=int, default=1000, metavar="B")
+    p.add_argument("--iterations", type=int, default=30, metavar="I")
+    p.add_argument("--seed", type=int, default=0, metavar="S")
+    p.add_argument("--objective", choices=("constraint", "thesis"), default="constraint",
+                   help="cpgi: constraint first with reward to break ties, one objective "
+                   "per iteration (default), or the thesis' alternating rule")
+    p.add_argument("--periodic", choices=("auto", "yes", "no"), default="auto",
+                   help="a periodic (infinite-horizon) graph; auto: when the task has "
+                   "neither goal nor horizon")
+    p.add_argument("--threads", type=int, default=None, metavar="T",
+                   help="numba threads (the passes are serial today; kept for scripts)")
+    p.add_argument("-o", "--output", metavar="POLICY", default="policy.json")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.add_argument("--quiet", action="store_true", help="no progress line")
+    p.set_defaults(run=run_plan)
+
+
+def _progress(args):
+    if args.quiet or args.json or not sys.stderr.isatty():
+        return None
+
+    def show(it, value, cvalue, elapsed):
+        sys.stderr.write(f"\riteration {it:3d}  value {value:10.4f}  constraint "
+                         f"{cvalue:6.3f}  elapsed {elapsed:7.1f} s")
+        sys.stderr.flush()
+    return show
+
+
+def _settings(args):
+    from ipu.runtime.pgi import PGISettings
+    periodic = {"auto": None, "yes": True, "no": False}[args.periodic]
+    objective = "reward" if args.solver == "pgi" else args.objective
+    return PGISettings(length=args.length, width=args.width, particles=args.particles,
+                       iterations=args.iterations, seed=args.seed, periodic=periodic,
+                       objective=objective)
+
+
+def run_plan(args) -> int:
+    from ipu.compiler import compile_task
+    from ipu.runtime.pgi import SettingsError
+    spec, task = load_checked(args)
+    print_warnings(task.warnings)
+    prefs_text = Path(args.prefs).read_text(encoding="utf-8") if args.prefs else None
+    model = compile_task(task, Path(args.task).read_text(encoding="utf-8"),
+                         prefs_text=prefs_text)
+    try:
+        settings = _settings(args)
+        settings.validate()
+    except SettingsError as exc:
+        print(f"ipu: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if args.threads:
+        import numba
+        numba.set_num_threads(max(1, min(args.threads, numba.config.NUMBA_NUM_THREADS)))
+    start = time.perf_counter()
+    try:
+        graph, value, cvalue, iterations, converged, notes = _solve(args, model, settings)
+    except BadPlanInput as exc:
+        return _bad(*exc.args)
+    plan_s = time.perf_counter() - start
+    if _progress(args):
+        sys.stderr.write("\n")
+    doc = _document(args, model, task, settings, graph, value, cvalue, iterations,
+                    converged, notes)
+    from ipu.runtime.policy_file import write_policy
+    write_policy(args.output, doc)
+    summary = {"solver": args.solver, "value": value, "iterations": iterations,
+               "converged": converged, "plan_s": round(plan_s, 3),
+               "compile_s": round(model.compile_s, 3), "policy": args.output,
+               "constraint_value": cvalue, "notes": notes}
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(f"{args.output}: {args.solver} policy, value {value:.4f} after {iterations} "
+              f"iterations ({'converged' if converged else 'not converged'}), planned in "
+              f"{plan_s:.2f} s (compile {model.compile_s:.2f} s)")
+        for note in notes:
+            print(f"  note: {note}")
+    return EXIT_OK
+
+
+def _solve(args, model, settings):
+    from ipu.runtime.exact import ExactSolver, NotDeterministic, exact_graph
+    from ipu.runtime.pgi import plan_pgi
+    if args.solver == "exact":
+        try:
+            result = ExactSolver(model).solve()
+        except NotDeterministic as exc:
+            raise BadPlanInput(str(exc), "use --solver pgi for stochastic tasks") from None
+        return exact_graph(result, model), result.value, None, 1, True, []
+    if args.solver == "random":
+        from ipu.runtime.graph import PolicyGraph
+        import numpy as np
+        empty = PolicyGraph(np.zeros((1, 1), np.int32), np.zeros((1, 1, model.n_obs), np.int32),
+                            np.zeros((1, 1)), np.zeros((1, 1)))
+        return empty, float("nan"), None, 0, True, ["the random baseline has no graph; "
+                                                    "ipu simulate runs it"]
+    result = plan_pgi(model, settings, _progress(args))
+    notes = []
+    if result.fell_back:
+        notes.append("no policy found that meets every constraint; planned by reward "
+                     "instead (the thesis' fallback)")
+    cvalue = result.constraint_value if args.solver == "cpgi" else None
+    return result.graph, result.value, cvalue, result.iterations, result.converged, notes
+
+
+def _bad(message, hint):
+    print(f"ipu: error: {message}\n  hint: {hint}", file=sys.stderr)
+    return EXIT_BAD_INPUT
+
+
+def _document(args, model, task, settings, graph, value, cvalue, iterations, converged,
+              notes):
+    from dataclasses import asdict
+
+    from ipu.runtime.beliefs import node_statistics
+    from ipu.runtime.policy_file import policy_document
+    stats = {}
+    if args.solver != "random":
+        stats = node_statistics(model, graph, model.sample_initial(settings.particles,
+                                                                    settings.seed),
+                                settings.seed)
+    params = {name: _param_text(p, task) for name, p in task.params.items()}
+    return policy_document(model, graph, task_path=args.task, params=params,
+                           solver=args.solver, settings=asdict(settings) | {"prefs": args.prefs},
+                           seed=args.seed, value=value, constraint_value=cvalue,
+                           iterations=iterations, converged=converged, notes=notes,
+                           beliefs=stats)
+
+
+def _param_text(p, task) -> str:
+    if p.ty.kind == "enum":
+        return task.enums[p.ty.name][p.value]
+    if p.ty.kind == "bool":
+        return "true" if p.value else "false"
+    return repr(p.value) if isinstance(p.value, float) else str(p.value)
+
+
+# ---------------------------------------------------------------- policy → model
+
+
+def load_policy_model(path, task_override=None):
+    """Read a policy file and rebuild its task's Model; refuse a hash mismatch."""
+    from argparse import Namespace
+
+    from ipu.compiler import compile_task
+    from ipu.runtime.policy_file import check_task_hash, graph_from_document, read_policy
+    doc = read_policy(path)
+    settings = doc["solver"]["settings"]
+    task_path = task_override or doc["task"]["path"]
+    ns = Namespace(task=task_path, prefs=settings.get("prefs"), max_actions=100_000,
+                   params=[f"{k}={v}" for k, v in doc["task"]["params"].items()])
+    _, task = load_checked(ns)
+    prefs_text = Path(ns.prefs).read_text(encoding="utf-8") if ns.prefs else None
+    model = compile_task(task, Path(task_path).read_text(encoding="utf-8"),
+                         prefs_text=prefs_text)
+    check_task_hash(doc, model, path)
+    return doc, graph_from_document(doc), model
+
+
+# ---------------------------------------------------------------- simulate
+
+
+def add_simulate(sub) -> None:
+    p = sub.add_parser("simulate", help="run a policy many times in the model",
+                       description="Run the policy from sampled hidden values; report success "
+                       "rate, actions, discounted reward with a 95%% interval, constraint "
+                       "satisfaction and questions asked.",
+                       epilog="example: ipu simulate p.json --episodes 1000 --json")
+    p.add_argument("policy", metavar="POLICY")
+    p.add_argument("--episodes", type=int, default=1000, metavar="E")
+    p.add_argument("--seed", type=int, default=0, metavar="S")
+    p.add_argument("--task", metavar="TASK", help="the task file, if it has moved")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run=run_simulate)
+
+
+def run_simulate(args) -> int:
+    from ipu.runtime.baselines import simulate_random
+    from ipu.runtime.simulate import simulate_graph
+    if args.episodes < 1:
+        return _bad(f"--episodes must be at least 1, not {args.episodes}", "e.g. --episodes 1000")
+    doc, graph, model = load_policy_model(args.policy, args.task)
+    if doc["solver"]["name"] == "random":
+        stats = simulate_random(model, args.episodes, args.seed,
+                                max_steps=model.horizon or 100_000)
+    else:
+        stats = simulate_graph(model, graph, args.episodes, args.seed)
+    out = stats.as_dict()
+    if args.json:
+        print(json.dumps(out, indent=2))
+        return EXIT_OK
+    for key, value in out.items():
+        print(f"  {key:<24} {value:.4f}" if isinstance(value, float) else f"  {key:<24} {value}")
+    return EXIT_OK
+
+
+# ---------------------------------------------------------------- graph
+
+
+def add_graph(sub) -> None:
+    p = sub.add_parser("graph", help="draw a policy graph (DOT, or SVG/PNG with Graphviz)",
+                       description="Draw the policy graph: nodes show the action and what "
+                       "the particles there believe about hidden properties; edges show "
+                       "the observation and its probability.",
+                       epilog="example: ipu graph p.json -o p.dot")
+    p.add_argument("policy", metavar="POLICY")
+    p.add_argument("-o", "--output", metavar="FILE", default="policy.dot",
+                   help="FILE.dot, FILE.svg or FILE.png (the last two need Graphviz)")
+    p.set_defaults(run=run_graph)
+
+
+def run_graph(args) -> int:
+    from ipu.runtime.policy_file import atomic_write_bytes, read_policy
+    from ipu.runtime.render import render_image, to_dot
+    doc = read_policy(args.policy)
+    dot = to_dot(doc)
+    suffix = Path(args.output).suffix.lower()
+    if suffix not in (".dot", ".svg", ".png"):
+        return _bad(f"cannot write '{args.output}'", "use a .dot, .svg or .png file name")
+    data = dot.encode() if suffix == ".dot" else render_image(dot, suffix[1:])
+    atomic_write_bytes(Path(args.output), data)
+    print(f"{args.output}: {sum(1 for n in doc['graph']['nodes'] if n.get('reach', 0) > 0)} "
+          "nodes drawn")
+    return EXIT_OK

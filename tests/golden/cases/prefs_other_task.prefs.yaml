@@ -1,0 +1,3 @@
+ipu-prefs: 1
+task: box_stacking
+params: {questions: 2}

@@ -1,0 +1,33 @@
+"""Compiled box-stacking models shared by the planner tests (one cache per session)."""
+
+import pytest
+
+from ipu.compiler import check_task, compile_task
+from ipu.compiler.check import CheckOptions
+from ipu.dsl import load_prefs_file, load_task_file
+
+TASK = "tasks/box_stacking.yaml"
+
+
+@pytest.fixture(scope="session")
+def cache_dir(tmp_path_factory):
+    return tmp_path_factory.mktemp("ipu-cache")
+
+
+@pytest.fixture(scope="session")
+def box_model(cache_dir):
+    """box_model(boxes=3, prefs=None, **params) -> a compiled Model (memoised)."""
+    made = {}
+
+    def build(prefs=None, **params):
+        key = (prefs, tuple(sorted(params.items())))
+        if key not in made:
+            overrides = {k: (str(v), None) for k, v in params.items()}
+            prefs_spec = load_prefs_file(prefs) if prefs else None
+            task = check_task(load_task_file(TASK), CheckOptions(overrides=overrides,
+                                                                 prefs=prefs_spec))
+            text = open(prefs).read() if prefs else None
+            made[key] = compile_task(task, open(TASK).read(), prefs_text=text,
+                                     cache_dir=cache_dir)
+        return made[key]
+    return build
