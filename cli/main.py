@@ -10,7 +10,7 @@ from ipu.dsl.errors import TaskError, TaskErrors
 
 from ipu.runtime.policy_file import PolicyFileError
 
-from . import commands, compile_cmd, plan_cmd
+from . import commands, compile_cmd, export_cmd, plan_cmd
 from .report import EXIT_BAD_INPUT, EXIT_OK, print_errors, report_bug
 
 
@@ -36,6 +36,7 @@ def build_parser() -> argparse.ArgumentParser:
     plan_cmd.add_plan(sub)
     plan_cmd.add_simulate(sub)
     plan_cmd.add_graph(sub)
+    export_cmd.add_export(sub)
     commands.add_schema(sub)
     return p
 

@@ -252,10 +252,9 @@ def _reads_time(node) -> bool:
 
 
 def describe(interp: Interpreter, s) -> str:
-    lay, task = interp.layout, interp.task
-    parts = [f"{name}={_value_text(interp, k, v)}" for k, (name, v) in
-             enumerate(zip(lay.names, s))]
-    return ", ".join(parts)
+    """`tiger.door=left, t=0, questions_left=0, status=running`."""
+    return ", ".join(f"{name}={_value_text(interp, k, v)}"
+                     for k, (name, v) in enumerate(zip(interp.layout.names, s)))
 
 
 def _value_text(interp, slot: int, v: int) -> str:
@@ -280,11 +279,10 @@ def enumerate_model(task: ir.TaskIR, limit: int = DEFAULT_MAX_STATES,
                     illegal_penalty: float | None = None) -> FlatModel:
     """The flat POMDP of a small task (raises GroundingError beyond ``limit`` states).
 
-    ``illegal_penalty`` is the reward of an illegal action (a self-loop); by default
-    the largest integer below ``(lo - γ·hi) / (1 - γ)``, where [lo, hi] spans the legal
-    rewards and 0: then an illegal action is never better than any legal one, whatever
-    the belief, so the flat model's optimal policy is one of the task's (the horizon H
-    replaces 1 / (1 - γ) when γ = 1).
+    ``illegal_penalty`` is the reward of an illegal action (a self-loop). By default it
+    is ⌊(lo − γ·hi) / (1 − γ)⌋ − 1, where [lo, hi] spans the legal rewards and 0: then
+    an illegal action is worse than any legal one whatever follows, so the flat model's
+    optimal policies are the task's (the horizon H replaces 1 / (1 − γ) when γ = 1).
     """
     interp = Interpreter(task)
     names = symbol_names(task, interp.alphabet)
@@ -293,43 +291,62 @@ def enumerate_model(task: ir.TaskIR, limit: int = DEFAULT_MAX_STATES,
     g = _explore(interp, limit, sym_to_obs)
     variants = _split(g, len(task.ground_actions))
     base = np.concatenate([[0], np.cumsum([len(v) for v in variants])]).astype(int)
-    S, A, n_obs = int(base[-1]), len(task.ground_actions), len(obs_names)
-    if S > limit:
+    if base[-1] > limit:
         raise GroundingError(f"splitting states by their observation distribution gives "
-                             f"{S:,} states (limit {limit:,})", None,
+                             f"{base[-1]:,} states (limit {limit:,})", None,
                              "raise the limit with --max-states N")
     penalty = _default_penalty(g, task) if illegal_penalty is None else float(illegal_penalty)
-    R = np.zeros((A, S))
-    O = np.zeros((A, S, n_obs))
-    rows = []
-    for i, vs in enumerate(variants):
-        for k in range(len(vs)):
-            here = base[i] + k
-            for a in range(A):
-                O[a, here] = _obs_row(vs[k], a, sym_to_obs, interp, task, n_obs)
-                edge = g.edges.get((i, a))
-                if edge is None:               # terminal or illegal: a self-loop
-                    rows.append((a, here, here, 1.0))
-                    R[a, here] = penalty if (i, a) in g.illegal else 0.0
-                    continue
-                R[a, here] = edge[0]
-                for j, p, dist in edge[1]:
-                    rows.append((a, here, base[j] + _variant_of(variants[j], a, dist), p))
-    start = np.zeros(S)
+    index, prob, R = _transitions(g, variants, base, len(task.ground_actions), penalty)
+    start = np.zeros(base[-1])
     for i, p in g.start.items():
         start[base[i]] += p
-    index = np.array([r[:3] for r in rows], dtype=np.int64).reshape(-1, 3)
-    descriptions = [describe(interp, s) + (f" (copy {k + 1} of {len(vs)})" if len(vs) > 1
-                                           else "")
-                    for s, vs in zip(g.states, variants) for k in range(len(vs))]
     return FlatModel(
         states=tuple(_state_names(interp, g.states, variants)),
         actions=tuple(_unique([_identifier(a.name) for a in task.ground_actions])),
         observations=tuple(_unique([_identifier(n) for n in obs_names])),
-        discount=task.discount, start=start, T_index=index,
-        T_prob=np.array([r[3] for r in rows], dtype=float), O=O, R=R,
-        notes=tuple(_notes(task, g, variants, penalty)), descriptions=tuple(descriptions),
+        discount=task.discount, start=start, T_index=index, T_prob=prob,
+        O=_observations(variants, base, interp, sym_to_obs, len(obs_names)), R=R,
+        notes=tuple(_notes(task, g, variants, penalty)),
+        descriptions=tuple(describe(interp, s) + (f" (copy {k + 1} of {len(vs)})"
+                                                  if len(vs) > 1 else "")
+                           for s, vs in zip(g.states, variants) for k in range(len(vs))),
         sources=tuple(s for s, vs in zip(g.states, variants) for _ in vs))
+
+
+def _transitions(g: _Graph, variants, base, n_actions: int, penalty: float):
+    """T as (index rows, probabilities) and R, over the copies of every state."""
+    rows, probs = [], []
+    R = np.zeros((n_actions, base[-1]))
+    for i, vs in enumerate(variants):
+        for here in range(base[i], base[i] + len(vs)):
+            for a in range(n_actions):
+                edge = g.edges.get((i, a))
+                if edge is None:               # terminal or illegal: a self-loop
+                    rows.append((a, here, here))
+                    probs.append(1.0)
+                    R[a, here] = penalty if (i, a) in g.illegal else 0.0
+                    continue
+                R[a, here] = edge[0]
+                for j, p, dist in edge[1]:
+                    rows.append((a, here, base[j] + _variant_of(variants[j], a, dist)))
+                    probs.append(p)
+    return np.array(rows, dtype=np.int64).reshape(-1, 3), np.array(probs, dtype=float), R
+
+
+def _observations(variants, base, interp, sym_to_obs, n_obs: int) -> np.ndarray:
+    """O[a, copy, o]: the copy's distribution on arriving by a; where a never leads
+    there (only seen after a self-loop), uniform over a's own symbols."""
+    task = interp.task
+    O = np.zeros((len(task.ground_actions), base[-1], n_obs))
+    for a, action in enumerate(task.ground_actions):
+        sig = interp.alphabet.signature_of(action.schema)
+        own = sorted({sym_to_obs[o] for o in range(sig.offset, sig.offset + sig.size)})
+        for i, vs in enumerate(variants):
+            for k, variant in enumerate(vs):
+                dist = variant.get(a) or {o: 1.0 / len(own) for o in own}
+                for o, p in dist.items():
+                    O[a, base[i] + k, o] += p
+    return O
 
 
 def _key(dist: dict) -> tuple:
@@ -356,20 +373,6 @@ def _split(g: _Graph, n_actions: int) -> list[list[dict]]:
 def _variant_of(vs: list[dict], a: int, dist: dict) -> int:
     key = _key(dist)
     return next(k for k, v in enumerate(vs) if a in v and _key(v[a]) == key)
-
-
-def _obs_row(variant: dict, a, sym_to_obs, interp, task, n_obs) -> np.ndarray:
-    """The copy's distribution for action a; where a never leads here, uniform over the
-    action's own symbols (it is only seen after a self-loop)."""
-    row = np.zeros(n_obs)
-    dist = variant.get(a)
-    if dist is None:
-        sig = interp.alphabet.signature_of(task.ground_actions[a].schema)
-        own = sorted({sym_to_obs[o] for o in range(sig.offset, sig.offset + sig.size)})
-        dist = {o: 1.0 / len(own) for o in own}
-    for o, p in dist.items():
-        row[o] += p
-    return row
 
 
 def _default_penalty(g: _Graph, task: ir.TaskIR) -> float:

@@ -13,7 +13,7 @@ from dataclasses import dataclass, replace
 from . import ir
 from .evaluate import Env, EvalError, bindings, evaluate, source_values
 from .layout import GOAL, HORIZON, RISK, RUNNING, Layout, build_layout
-from .observations import Alphabet, build_alphabet
+from .observations import Alphabet, build_alphabet, oracle_channel
 
 
 class ModelFault(EvalError):
@@ -267,11 +267,17 @@ class Interpreter:
             return probs.index(1.0)                   # a plain channel makes no draw
         return draws.choose(probs)
 
+    def channels_of(self, schema):
+        """The schema's own channels (a shared signature holds another schema's)."""
+        if schema.oracle is not None:
+            return (oracle_channel(schema.oracle, self.task),)
+        return schema.observe if schema.observe is not None else self.task.observe
+
     def observe(self, schema, action, cur, pre, draws) -> int:
         sig = self.alphabet.signature_of(schema.name)
         env = self.bind_args(self.env(cur, pre), action)
         return sig.encode([self.channel_index(c, env, draws, schema.oracle)
-                           for c in sig.channels])
+                           for c in self.channels_of(schema)])
 
     def obs_likelihood(self, s, a: int, s_next, o: int) -> float:
         action = self.task.ground_actions[a]
@@ -281,7 +287,7 @@ class Interpreter:
             return 0.0
         env = self.bind_args(self.env(s_next, s), action)
         prob = 1.0
-        for c, i in zip(sig.channels, sig.decode(o)):
+        for c, i in zip(self.channels_of(schema), sig.decode(o)):
             prob *= self.channel_probs(c, env, schema.oracle)[i]
         return prob
 

@@ -88,7 +88,7 @@ def max_draws(task: ir.TaskIR) -> int:
         n = _stmt_draws(schema.effects, task)
         n += max((_stmt_draws(r.effects, task) * _loop_size(r, task) for r in task.settle),
                  default=0) * task.settle_rounds * max(len(task.settle), 1)
-        for c in alphabet.signature_of(schema.name).channels:
+        for c in Interpreter(task).channels_of(schema):
             n += (c.availability is not None) + is_noisy(c, schema.oracle)
         worst = max(worst, n)
     return worst

@@ -77,16 +77,15 @@ class _Sparse:
         self.starts = np.searchsorted(self.rows, np.arange(S + 1))
         if np.any(np.diff(self.starts) == 0):
             raise ValueError("a transition row is empty (it must sum to 1)")
-        by_col = np.argsort(self.cols, kind="stable")
-        self.by_col = by_col
-        self.ucols, self.col_starts = np.unique(self.cols[by_col], return_index=True)
+        self.by_col = np.argsort(self.cols, kind="stable")
+        self.ucols, self.col_starts = np.unique(self.cols[self.by_col], return_index=True)
         self.S = S
-        # row + cumulative probability within the row: increasing, for sampling
-        within = np.cumsum(self.vals) - np.repeat(np.cumsum(self.vals)[self.starts[:-1]]
-                                                  - self.vals[self.starts[:-1]],
-                                                  np.diff(self.starts))
-        self.keys = self.rows + within / np.repeat(within[self.starts[1:] - 1],
-                                                   np.diff(self.starts))
+        # for sampling: row + cumulative probability within the row, increasing
+        sizes = np.diff(self.starts)
+        total = np.cumsum(self.vals)
+        first = self.starts[:-1]
+        within = total - np.repeat(total[first] - self.vals[first], sizes)
+        self.keys = self.rows + within / np.repeat(within[self.starts[1:] - 1], sizes)
 
     def right(self, X: np.ndarray) -> np.ndarray:
         """T @ X for X [S, K]."""
