@@ -437,7 +437,7 @@ class Codegen:
         return f"(not {text})" if e.negate else text
 
     def x_inset(self, e: ir.InSet, sc):
-        if isinstance(e.operand, (ir.Var, ir.Const, ir.Time)):
+        if _simple(e.operand):                   # cheap to read once per item
             v = self.x(e.operand, sc)
             text = "(" + " or ".join(f"{v} == {self.x(i, sc)}" for i in e.items) + ")"
             return f"(not {text})" if e.negate else text
@@ -666,13 +666,20 @@ class Codegen:
 
     def resample(self, st: ir.Resample, sc: Scope) -> list[str]:
         k = self.fresh()
-        slot = f"slot{k}"
-        lines = [f"{slot} = {self.slot_of(st.target, sc)}"]
+        if isinstance(st.target.obj, ir.Const):
+            slot, lines = self.slot_of(st.target, sc), []
+        else:
+            slot = f"slot{k}"
+            lines = [f"{slot} = {self.slot_of(st.target, sc)}"]
         if st.dist is None:
             # Uniform over the object's own domain, 1/n per value as interpret.py draws.
-            return lines + ["x = u[iu]", "iu += 1",
-                            f"s[{slot}] = LO[{slot}] + {self.use('pick_uniform')}"
-                            f"(HI[{slot}] - LO[{slot}] + 1, x)"]
+            if isinstance(st.target.obj, ir.Const):
+                lo, hi = self.target_domain(st.target)
+                value = f"{literal(lo)} + {self.use('pick_uniform')}({hi - lo + 1}, x)"
+            else:
+                value = (f"LO[{slot}] + {self.use('pick_uniform')}"
+                         f"(HI[{slot}] - LO[{slot}] + 1, x)")
+            return lines + ["x = u[iu]", "iu += 1", f"s[{slot}] = {value}"]
         lines += [f"p{k}_{j} = {self.x_float(p, sc)}" for j, (_, p) in enumerate(st.dist)]
         lines += ["x = u[iu]", "iu += 1"]
         lines += _pick_chain([f"p{k}_{j}" for j in range(len(st.dist))], f"c{k}",
@@ -819,7 +826,8 @@ class Codegen:
                 lines.append(f"w{k} = 1.0 if i{k} == r{k} else 0.0")
         if c.availability is not None:
             lines += [f"q{k} = {self.x_float(c.availability, sc)}",
-                      f"if i{k} == {n}:", f"    w{k} = 1.0 - q{k}", "else:", f"    w{k} = w{k} * q{k}"]
+                      f"if i{k} == {n}:", f"    w{k} = 1.0 - q{k}",
+                      "else:", f"    w{k} = w{k} * q{k}"]
         return lines
 
     def observe_lines(self, schema, sc: Scope) -> list[str]:
@@ -898,7 +906,8 @@ class Codegen:
         branches = []
         if task.risk:
             risk = " or ".join(self.x(r, sc) for r in task.risk)
-            branches.append((risk, [f"reward = reward + {literal(task.reward_risk)}", "status = 2"]))
+            branches.append((risk, [f"reward = reward + {literal(task.reward_risk)}",
+                                    "status = 2"]))
         if task.goal is not None:
             branches.append((self.x(task.goal, sc),
                              [f"reward = reward + {literal(task.reward_goal)}", "status = 1"]))
@@ -912,6 +921,10 @@ class Codegen:
 
     def run(self) -> Generated:
         self.check_state()
+        if not self.task.ground_actions:
+            raise CheckError("the task has no action that can ever be taken, so there is "
+                             "nothing to compile", None, "declare an action without a "
+                             "precondition that is always false")
         rule_names = [self.rule_function(i, r) for i, r in enumerate(self.task.settle)]
         schemas = list(self.task.actions.values())
         steps = [self.step_function(i, s, rule_names) for i, s in enumerate(schemas)]
@@ -1031,8 +1044,10 @@ class Codegen:
         for o in self.task.objects:
             for prop, (lo, hi) in o.domains.items():
                 if not (INT32[0] <= lo and hi <= INT32[1]):
+                    decl = self.task.types[o.type_name].prop(prop)
                     raise DomainError(f"the domain {lo}..{hi} of {o.name}.{prop} does not fit "
-                                      "a 32-bit state slot", o.span, "narrow the range")
+                                      "a 32-bit state slot", (decl and decl.span) or o.span,
+                                      "narrow the range")
         for what, value in (("horizon", self.task.horizon), ("question budget",
                                                               self.task.questions)):
             if value is not None and value >= INT32[1]:
@@ -1095,6 +1110,13 @@ class Codegen:
 
 
 # ---------------------------------------------------------------- small pieces
+
+
+def _simple(e: ir.Expr) -> bool:
+    """A variable, constant, time or property read of one: no call, no loop, no fault."""
+    if isinstance(e, ir.Prop):
+        return _simple(e.obj)
+    return isinstance(e, (ir.Var, ir.Const, ir.Time))
 
 
 def _derived_head(d: ir.Derived) -> str:

@@ -58,8 +58,9 @@ def compile_task(task: ir.TaskIR, spec_text: str | None = None, params: dict | N
                                             "n_uniforms": gen.n_uniforms,
                                             "faults": [_fault_json(f) for f in gen.faults]})
         kernels = _load(entry, warm)
+    faults = [_fault_from_json(f, meta, task) for f in meta["faults"]]
     model = Model(kernels, task, layout, alphabet, digest, str(entry.kernels),
-                  int(meta["n_uniforms"]), [_fault_from_json(f, meta, task) for f in meta["faults"]])
+                  int(meta["n_uniforms"]), faults)
     model.compile_s, model.cache_hit = time.perf_counter() - start, hit
     return model
 
@@ -89,12 +90,16 @@ def _read(path: str) -> str | None:
 
 
 def _load(entry: Entry, warm: bool):
-    """Import the kernels and compile them; a broken numba cache is dropped once."""
+    """Import the kernels and compile them; a broken numba cache (truncated files: the
+    unpickling fails) is dropped once. Numba's own errors are bugs of codegen: raised."""
+    from numba.core.errors import NumbaError
     kernels = entry.load()
     try:
         if warm:
             warm_up(kernels)
         return kernels
+    except NumbaError:
+        raise
     except Exception:
         entry.drop_numba_cache()
         kernels = entry.load(fresh=True)
