@@ -52,29 +52,3 @@ def run_compile(args) -> int:
 
 def _source(model) -> str:
     return Path(model.source_path).read_text(encoding="utf-8")
-
-
-def _main(argv) -> int:
-    """`python -m ipu.cli.compile_cmd TASK ...`: the `ipu` command line with this command
-    added, for as long as cli/main.py does not register it itself."""
-    import argparse
-
-    from . import main as cli
-
-    build = cli.build_parser
-
-    def build_with_compile():
-        parser = build()
-        sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
-        if "compile" not in sub.choices:
-            add_compile(sub)
-        return parser
-
-    cli.build_parser = build_with_compile
-    return cli.main(["compile", *argv])
-
-
-if __name__ == "__main__":
-    import sys
-
-    sys.exit(_main(sys.argv[1:]))

@@ -55,25 +55,3 @@ def run_export(args) -> int:
     print(f"{args.output}: {S:,} states, {A} actions, {n_obs} observations "
           f"(task {task.name}, discount {flat.discount:g})")
     return EXIT_OK
-
-
-def _main(argv) -> int:
-    """`python -m ipu.cli.export_cmd TASK ...`: the `ipu` command line with this command
-    added, for as long as cli/main.py does not register it itself."""
-    from . import main as cli
-
-    build = cli.build_parser
-
-    def build_with_export():
-        parser = build()
-        sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
-        if "export" not in sub.choices:
-            add_export(sub)
-        return parser
-
-    cli.build_parser = build_with_export
-    return cli.main(["export", *argv])
-
-
-if __name__ == "__main__":
-    sys.exit(_main(sys.argv[1:]))

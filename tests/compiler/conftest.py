@@ -81,3 +81,11 @@ def pairs(kernel_cache):
 
     yield get
     background.stop()
+
+
+def pytest_collection_modifyitems(session, config, items):
+    """The differential walks first: they keep this process busy while the background
+    compiles the configurations the later ones need (the others only wait)."""
+    def heavy(item):
+        return 0 if item.originalname == "test_kernels_agree_with_the_interpreter" else 1
+    items.sort(key=heavy)                    # stable: the order within each group stays

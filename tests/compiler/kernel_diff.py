@@ -20,7 +20,6 @@ import numpy as np
 from ipu.compiler import CheckOptions, check_task, compile_task
 from ipu.compiler.evaluate import EvalError, evaluate
 from ipu.compiler.interpret import Interpreter
-from ipu.compiler.observations import oracle_channel
 from ipu.dsl import load_task_file
 from ipu.dsl.source import Span
 
@@ -73,49 +72,14 @@ def is_cached(config_id: str, cache_dir) -> bool:
     return is_compiled(check_config(config_id), text, cache_dir)
 
 
-class Reference(Interpreter):
-    """The reference interpreter, observing through each action's own channels.
-
-    docs/internals.md (step 5): an action observes its own `observe`, its oracle's
-    answer, or the default channels. Since actions with equal channel names and values
-    share symbols (observations.py), `Interpreter.observe` reads the channels stored in
-    the shared signature, i.e. another action's (tiger's `open` would hear with
-    listen's accuracy; box stacking's `store` reads `place`'s variable). This subclass
-    applies the fix proposed for interpret.py; once interpret.py has it, it is a no-op.
-    """
-
-    def own_channels(self, schema):
-        if schema.oracle is not None:
-            return (oracle_channel(schema.oracle, self.task),)
-        return schema.observe if schema.observe is not None else self.task.observe
-
-    def observe(self, schema, action, cur, pre, draws) -> int:
-        sig = self.alphabet.signature_of(schema.name)
-        env = self.bind_args(self.env(cur, pre), action)
-        return sig.encode([self.channel_index(c, env, draws, schema.oracle)
-                           for c in self.own_channels(schema)])
-
-    def obs_likelihood(self, s, a: int, s_next, o: int) -> float:
-        action = self.task.ground_actions[a]
-        schema = self.task.actions[action.schema]
-        sig = self.alphabet.signature_of(schema.name)
-        if not sig.offset <= o < sig.offset + sig.size:
-            return 0.0
-        env = self.bind_args(self.env(s_next, s), action)
-        prob = 1.0
-        for c, i in zip(self.own_channels(schema), sig.decode(o)):
-            prob *= self.channel_probs(c, env, schema.oracle)[i]
-        return prob
-
-
 @dataclass
 class Pair:
     task: object
     model: object
-    interp: Reference = field(init=False)
+    interp: Interpreter = field(init=False)
 
     def __post_init__(self):
-        self.interp = Reference(self.task)
+        self.interp = Interpreter(self.task)
         self.k = self.model.kernels
 
     @classmethod
@@ -134,13 +98,13 @@ class Pair:
         assert got.tolist() == want, f"sample_initial differs for u={list(u)}"
         return want
 
-    def legal_mask(self, s, full: bool, chosen: int | None = None) -> np.ndarray:
-        """The kernel mask; the interpreter checks all of it (full) or just `chosen`."""
+    def legal_mask(self, s, check=None) -> np.ndarray:
+        """The kernel's legal mask; the interpreter verifies the actions in `check`
+        (None: every action) against it and against the single `legal` kernel."""
         arr = np.asarray(s, np.int32)
         mask = np.zeros(self.model.n_actions, np.bool_)
         assert self.k.legal_all(arr, mask) == 0
-        actions = range(self.model.n_actions) if full else ([chosen] if chosen is not None else [])
-        for a in actions:
+        for a in range(self.model.n_actions) if check is None else check:
             want = self.interp.legal(s, a)
             assert bool(mask[a]) == want, self.explain(s, a, "legal_all", mask[a], want)
             assert bool(self.k.legal(arr, a)) == want, self.explain(s, a, "legal", not want, want)
@@ -223,17 +187,18 @@ class Walk:
     def run(self, steps: int) -> int:
         pair, n_slots = self.pair, len(self.pair.interp.layout.slots)
         s = pair.initial(self.uniforms(n_slots))
+        n_actions = pair.model.n_actions
         for i in range(steps):
             full = i % self.mask_every == 0
-            mask = pair.legal_mask(s, full)
+            mask = pair.legal_mask(s, None if full else ())
             legal = np.flatnonzero(mask)
             if len(legal) == 0:                    # a dead end: the interpreter agrees
-                pair.legal_mask(s, True)
+                pair.legal_mask(s)
                 s = pair.initial(self.uniforms(n_slots))
                 continue
             a = int(legal[self.choice(len(legal))])
-            if not full:
-                pair.legal_mask(s, False, a)
+            if not full:                           # the chosen action and one other
+                pair.legal_mask(s, [a, (a + 1 + i) % n_actions])
             pair.predicates(s)
             nxt, status = pair.step(s, a, self.uniforms(pair.model.n_uniforms))
             self.transitions += 1

@@ -4,7 +4,11 @@ import json
 
 import pytest
 
-from ipu.cli.compile_cmd import _main
+from ipu.cli.main import main
+
+
+def _main(argv):
+    return main(["compile", *argv])
 
 from kernel_diff import ROOT
 

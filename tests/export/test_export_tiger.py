@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 
 from ipu.cli import main as cli
-from ipu.cli.export_cmd import add_export
 from ipu.compiler.export import parse_pomdp, pomdp_text, read_pomdp
 
 TASKS = Path(__file__).resolve().parents[2] / "tasks"
@@ -76,21 +75,7 @@ def test_tiger_task_is_the_classic_model(flat_of, classic):
 
 
 def _cli(argv):
-    """The `ipu` command line with `export` registered (until cli/main.py does it)."""
-    build = cli.build_parser
-
-    def with_export():
-        parser = build()
-        sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
-        if "export" not in sub.choices:
-            add_export(sub)
-        return parser
-
-    cli.build_parser = with_export
-    try:
-        return cli.main(argv)
-    finally:
-        cli.build_parser = build
+    return cli.main(argv)
 
 
 def test_cli_export_file_is_the_classic_model(tmp_path, classic, capsys):
