@@ -108,17 +108,8 @@ def bench_step(cache_dir, quick: bool):
         print(f"| {label} | {loop:,.0f} | {calls:,.0f} | {ref:,.0f} | {loop / ref:,.0f}× |")
 
 
-def compile_command() -> list[str]:
-    """`ipu compile` if cli/main.py registers it, else the module's own entry point."""
-    probe = subprocess.run([sys.executable, "-m", "ipu.cli.main", "compile", "--help"],
-                           capture_output=True, cwd=ROOT)
-    if probe.returncode == 0:
-        return [sys.executable, "-m", "ipu.cli.main", "compile"]
-    return [sys.executable, "-m", "ipu.cli.compile_cmd"]
-
-
 def bench_compile(quick: bool):
-    cmd = compile_command() + ["tasks/box_stacking.yaml"]
+    cmd = [sys.executable, "-m", "ipu.cli.main", "compile", "tasks/box_stacking.yaml"]
     cold, warm = [], []
     for _ in range(1 if quick else 3):
         with tempfile.TemporaryDirectory() as d:
@@ -127,8 +118,7 @@ def bench_compile(quick: bool):
                 start = time.perf_counter()
                 subprocess.run(cmd, env=env, check=True, capture_output=True, cwd=ROOT)
                 times.append(time.perf_counter() - start)
-    print(f"\n`{' '.join(['ipu compile'] + cmd[-1:])}`, whole process "
-          f"(`{' '.join(Path(c).name if i == 0 else c for i, c in enumerate(cmd))}`):\n")
+    print("\n`ipu compile tasks/box_stacking.yaml`, whole process:\n")
     print("| cache | median wall s | runs |\n| --- | ---: | ---: |")
     print(f"| cold (empty IPU_CACHE_DIR) | {statistics.median(cold):.2f} | {len(cold)} |")
     print(f"| warm | {statistics.median(warm):.2f} | {len(warm)} |")

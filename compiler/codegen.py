@@ -584,11 +584,9 @@ class Codegen:
         return {t: i for i, t in enumerate(self.task.types)}
 
     def _prop_ids(self):
-        out = {}
-        for t, decl in self.task.types.items():
-            for p in decl.props:
-                out[(t, p.name)] = len(out)
-        return out
+        """A number per (type, property): table names stay unique whatever the names."""
+        pairs = [(t, p.name) for t, decl in self.task.types.items() for p in decl.props]
+        return {pair: i for i, pair in enumerate(pairs)}
 
     # ------------------------------------------------------------ statements
 

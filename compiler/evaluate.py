@@ -122,9 +122,12 @@ def arithmetic(op: str, a, b, span=None):
         return a % b
     if op == "**":
         try:
-            return a ** b
+            result = a ** b
         except (OverflowError, ZeroDivisionError) as exc:
             raise EvalError(f"cannot compute {a} ** {b}: {exc}", span) from None
+        if isinstance(result, complex):
+            raise EvalError(f"{a} ** {b} is not a real number", span)
+        return result
     raise TypeError(op)
 
 
@@ -174,6 +177,8 @@ def builtin(name: str, args: list, span=None):
         return min(args)
     if name == "max":
         return max(args)
+    if name in ("int", "floor", "ceil", "round") and not math.isfinite(x):
+        raise EvalError(f"{name}({x}) has no integer value", span)
     if name == "int":
         return int(math.trunc(x))
     if name == "float":

@@ -244,7 +244,7 @@ class Interpreter:
             for value, p in c.distribution:
                 probs[c.values.index(int(value.value))] += float(evaluate(p, env))
         else:
-            true = c.values.index(int(evaluate(c.expr, env)))
+            true = self._value_index(c, int(evaluate(c.expr, env)))
             probs = [1.0 if i == true else 0.0 for i in range(n)]
             if c.accuracy is not None:
                 probs = noisy(true, n, float(evaluate(c.accuracy, env)))
@@ -254,6 +254,13 @@ class Interpreter:
             q = float(evaluate(c.availability, env))
             probs = [p * q for p in probs] + [1.0 - q]
         return probs
+
+    @staticmethod
+    def _value_index(c: ir.Channel, value: int) -> int:
+        if value not in c.values:
+            raise ModelFault(f"observation '{c.name}' = {value} is outside its values "
+                             f"{c.values[0]}..{c.values[-1]}", c.span)
+        return c.values.index(value)
 
     def channel_index(self, c: ir.Channel, env, draws, oracle=None) -> int:
         """The observed value index: availability, then the value, as separate draws."""

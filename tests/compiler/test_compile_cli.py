@@ -6,13 +6,13 @@ import pytest
 
 from ipu.cli.main import main
 
-
-def _main(argv):
-    return main(["compile", *argv])
-
 from kernel_diff import ROOT
 
 TIGER = str(ROOT / "tasks/tiger.yaml")
+
+
+def _main(argv):
+    return main(["compile", *argv])
 
 
 @pytest.fixture

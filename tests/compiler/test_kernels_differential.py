@@ -18,7 +18,7 @@ UNIFORM = st.one_of(st.floats(0.0, 1.0, exclude_max=True), st.sampled_from(EDGES
 # interpreter's legal mask of box stacking (65+ actions) dominates the test's time.
 BUDGET = {"box3": (60, 40, 3), "box6": (60, 40, 8), "box_foundation": (60, 40, 8),
           "box_weights": (60, 40, 6), "box_asking": (60, 40, 6)}
-DEFAULT_BUDGET = (80, 40, 1)
+DEFAULT_BUDGET = (80, 40, 2)
 SLOW_TRANSITIONS = 100_000
 
 
