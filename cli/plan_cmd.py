@@ -252,6 +252,5 @@ def run_graph(args) -> int:
         return _bad(f"cannot write '{args.output}'", "use a .dot, .svg or .png file name")
     data = dot.encode() if suffix == ".dot" else render_image(dot, suffix[1:])
     atomic_write_bytes(Path(args.output), data)
-    print(f"{args.output}: {sum(1 for n in doc['graph']['nodes'] if n.get('reach', 0) > 0)} "
-          "nodes drawn")
+    print(f"{args.output}: {dot.count(' [label=') - dot.count(' -> ')} nodes drawn")
     return EXIT_OK

@@ -194,6 +194,14 @@ class Model:
         return self.layout.size
 
     @property
+    def hidden_slots(self) -> list[int]:
+        """State slots the robot cannot see at the start (hidden or unobservable)."""
+        types = self.task.types
+        return [i for i, (obj, prop) in enumerate(self.layout.slots)
+                if types[self.task.objects[obj].type_name].prop(prop).observability
+                != "observable"]
+
+    @property
     def n_actions(self) -> int:
         return len(self.task.ground_actions)
 

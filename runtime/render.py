@@ -21,7 +21,10 @@ def to_dot(doc: dict, max_belief_lines: int = 8) -> str:
     nodes = {(n["layer"], n["node"]): n for n in g["nodes"]}
     lines = ["digraph policy {", "  rankdir=TB;", '  node [shape=box, fontname="Helvetica"];',
              '  edge [fontname="Helvetica", fontsize=10];']
-    shown = [key for key, n in nodes.items() if n.get("reach", 0) > 0]
+    # Nodes the final graph's particles reach carry statistics; older files only reach.
+    with_stats = [key for key, n in nodes.items() if "terminal" in n]
+    shown = with_stats or [key for key, n in nodes.items() if n.get("reach", 0) > 0]
+    visible = set(shown)
     for key in shown:
         n = nodes[key]
         label = [f"t={key[0]}: {actions[n['action']]}"]
@@ -34,7 +37,7 @@ def to_dot(doc: dict, max_belief_lines: int = 8) -> str:
         n = nodes[key]
         for obs, prob in (n.get("obs") or {}).items():
             target = (_succ(key[0], g), n["next"][int(obs)])
-            if target[0] is None or target not in nodes or nodes[target].get("reach", 0) <= 0:
+            if target[0] is None or target not in visible:
                 continue
             lines.append(f"  n{key[0]}_{key[1]} -> n{target[0]}_{target[1]} "
                          f"[label={_quote(f'{observations[int(obs)]} ({prob:.2f})')}];")
