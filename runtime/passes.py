@@ -272,16 +272,19 @@ STUCK = -100          # the policy chose an action that is illegal in the true s
 
 
 @njit(cache=True)
+def _episode_records(E):
+    """Per episode: discounted reward, actions, final status, constraints kept, questions."""
+    return (np.zeros(E), np.zeros(E, np.int64), np.zeros(E, np.int64), np.ones(E, np.bool_),
+            np.zeros(E, np.int64))
+
+
+@njit(cache=True)
 def episodes(S0, action, nxt, periodic, gamma, seed, n_u, is_oracle, max_steps):
     """Follow the graph from each initial state: discounted reward, actions, final
     status, whether every constraint held, questions asked."""
     E, D = S0.shape
     N = action.shape[0]
-    disc = np.zeros(E)
-    steps = np.zeros(E, np.int64)
-    final = np.zeros(E, np.int64)
-    kept = np.ones(E, np.bool_)
-    asked = np.zeros(E, np.int64)
+    disc, steps, final, kept, asked = _episode_records(E)
     out = np.empty(D, np.int32)
     u = np.empty(max(n_u, 1))
     for e in range(E):
@@ -318,11 +321,7 @@ def random_episodes(S0, n_actions, is_oracle, gamma, seed, n_u, max_steps):
     """Uniform over the legal actions that are not questions, with no memory (thesis
     §4.3.1.2); runs until a terminal state or max_steps."""
     E, D = S0.shape
-    disc = np.zeros(E)
-    steps = np.zeros(E, np.int64)
-    final = np.zeros(E, np.int64)
-    kept = np.ones(E, np.bool_)
-    asked = np.zeros(E, np.int64)
+    disc, steps, final, kept, asked = _episode_records(E)
     out = np.empty(D, np.int32)
     u = np.empty(max(n_u, 1))
     options = np.empty(n_actions, np.int64)
