@@ -73,6 +73,17 @@ def _load(loader, path, other_key, what, hint):
         raise
 
 
+def compile_checked(args, task):
+    """The Model of a task checked from ``args`` (task and prefs paths); the texts
+    enter the task hash, so both are read here, once."""
+    from pathlib import Path
+
+    from ipu.compiler import compile_task
+    prefs_text = Path(args.prefs).read_text(encoding="utf-8") if args.prefs else None
+    return compile_task(task, Path(args.task).read_text(encoding="utf-8"),
+                        prefs_text=prefs_text)
+
+
 def _prefs_match(prefs, spec):
     if str(prefs.task) != str(spec.task):
         from ipu.dsl.errors import SchemaError

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from .commands import add_task_options, load_checked
+from .commands import add_task_options, compile_checked, load_checked
 from .report import EXIT_OK, print_warnings
 
 
@@ -23,11 +23,8 @@ def add_compile(sub) -> None:
 
 
 def run_compile(args) -> int:
-    from ipu.compiler import compile_task
     _, task = load_checked(args)
-    prefs_text = Path(args.prefs).read_text(encoding="utf-8") if args.prefs else None
-    model = compile_task(task, Path(args.task).read_text(encoding="utf-8"),
-                         prefs_text=prefs_text)
+    model = compile_checked(args, task)
     if args.json:
         doc = {"task_hash": model.task_hash, "state_size": model.state_size,
                "n_actions": model.n_actions, "n_obs": model.n_obs,

@@ -7,7 +7,7 @@ import sys
 import time
 from pathlib import Path
 
-from .commands import add_task_options, load_checked
+from .commands import add_task_options, compile_checked, load_checked
 from .report import EXIT_BAD_INPUT, EXIT_OK, print_warnings
 
 SOLVERS = ("pgi", "cpgi", "exact", "random")
@@ -68,13 +68,10 @@ def _settings(args):
 
 
 def run_plan(args) -> int:
-    from ipu.compiler import compile_task
     from ipu.runtime.pgi import SettingsError
     spec, task = load_checked(args)
     print_warnings(task.warnings)
-    prefs_text = Path(args.prefs).read_text(encoding="utf-8") if args.prefs else None
-    model = compile_task(task, Path(args.task).read_text(encoding="utf-8"),
-                         prefs_text=prefs_text)
+    model = compile_checked(args, task)
     try:
         settings = _settings(args)
         settings.validate()
@@ -175,7 +172,6 @@ def load_policy_model(path, task_override=None):
     """Read a policy file and rebuild its task's Model; refuse a hash mismatch."""
     from argparse import Namespace
 
-    from ipu.compiler import compile_task
     from ipu.runtime.policy_file import check_task_hash, graph_from_document, read_policy
     doc = read_policy(path)
     settings = doc["solver"]["settings"]
@@ -183,9 +179,7 @@ def load_policy_model(path, task_override=None):
     ns = Namespace(task=task_path, prefs=settings.get("prefs"), max_actions=100_000,
                    params=[f"{k}={v}" for k, v in doc["task"]["params"].items()])
     _, task = load_checked(ns)
-    prefs_text = Path(ns.prefs).read_text(encoding="utf-8") if ns.prefs else None
-    model = compile_task(task, Path(task_path).read_text(encoding="utf-8"),
-                         prefs_text=prefs_text)
+    model = compile_checked(ns, task)
     check_task_hash(doc, model, path)
     return doc, graph_from_document(doc), model
 
