@@ -19,7 +19,7 @@ def node_statistics(model, graph, S0, seed: int) -> dict:
     k = model.kernels
     periods = 1
     states, node, weight, count = planner_for(model).forward(
-        S0, graph.action, graph.next, graph.periodic, periods, float(model.discount), seed,
+        S0, np.full(S0.shape[0], 1.0 / S0.shape[0]), graph.action, graph.next, graph.periodic, periods, float(model.discount), seed,
         model.n_uniforms)
     names = list(model.layout.names)
     hidden = hidden_slots(model)

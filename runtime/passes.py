@@ -26,9 +26,10 @@ def _draw(u, seed, particle, depth):
 
 
 @njit(cache=True)
-def forward(S0, action, nxt, periodic, periods, gamma, seed, n_u):
-    """Push the particles through the graph; every visit of a node is stored with the
-    weight (1/B) * gamma^t, so a node's belief covers all periods of a periodic graph."""
+def forward(S0, W0, action, nxt, periodic, periods, gamma, seed, n_u):
+    """Push the particles (weights W0) through the graph; every visit of a node is
+    stored with the weight W0 * gamma^t, so a node's belief covers all periods of a
+    periodic graph."""
     N, M = action.shape
     B, D = S0.shape
     cap = B * periods
@@ -51,7 +52,7 @@ def forward(S0, action, nxt, periodic, periods, gamma, seed, n_u):
                 k = count[l]
                 states[l, k] = cur[i]
                 node[l, k] = q[i]
-                weight[l, k] = disc[i] / B
+                weight[l, k] = disc[i] * W0[i]
                 count[l] += 1
                 if l == N - 1 and not periodic:
                     alive[i] = False
@@ -161,7 +162,7 @@ def improve_node(states, weight, layer, q, action, nxt,
                  objective, memo):
     """Best action and best next node per observation for one node's particles.
 
-    Returns (changed, value, cvalue). The incumbent is evaluated with the same random
+    Returns (changed, value, cvalue, runner-up action or -1). The incumbent is evaluated with the same random
     numbers as every candidate, and kept unless a candidate is strictly better.
     """
     N, M = action.shape
@@ -170,6 +171,7 @@ def improve_node(states, weight, layer, q, action, nxt,
     out = np.empty(D, np.int32)
     u = np.empty(max(n_u, 1))
     best_a, best_v, best_c = -1, -1e300, -1.0
+    second_a, second_v, second_c = -1, -1e300, -1.0
     best_edges = nxt[layer, q].copy()
     inc_a = action[layer, q]
     obs_k = np.empty(n, np.int64)
@@ -210,14 +212,36 @@ def improve_node(states, weight, layer, q, action, nxt,
                                                 gamma, objective)
             if best_a < 0 or _better(c_sum, v_sum, best_c, best_v, objective,
                                      c_sum > 0 or best_c > 0):
+                if best_a >= 0:
+                    second_a, second_v, second_c = best_a, best_v, best_c
                 best_a, best_v, best_c = a, v_sum, c_sum
                 best_edges[:] = edges
+            elif second_a < 0 or _better(c_sum, v_sum, second_c, second_v, objective,
+                                         c_sum > 0 or second_c > 0):
+                second_a, second_v, second_c = a, v_sum, c_sum
     if best_a < 0:
-        return False, 0.0, 0.0
+        return False, 0.0, 0.0, -1
     changed = best_a != inc_a or not np.array_equal(best_edges, nxt[layer, q])
     action[layer, q] = best_a
     nxt[layer, q] = best_edges
-    return changed, best_v, best_c
+    return changed, best_v, best_c, second_a
+
+
+@njit(cache=True)
+def step_all(states, a, seed, n_u):
+    """Every particle stepped once under action a: the next states, observations, and
+    whether each is still running."""
+    n, D = states.shape
+    after = np.empty((n, D), np.int32)
+    obs = np.empty(n, np.int64)
+    running = np.empty(n, np.bool_)
+    u = np.empty(max(n_u, 1))
+    for j in range(n):
+        _draw(u, seed, j, 0)
+        o, r, status = step(states[j], a, after[j], u)
+        obs[j] = o
+        running[j] = status == RUNNING
+    return after, obs, running
 
 
 @njit(cache=True)

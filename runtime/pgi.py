@@ -17,6 +17,7 @@ from numba.typed import Dict
 
 from . import passes
 from .graph import PolicyGraph
+from .particles import initial_particles
 from .planner import planner_for
 
 OBJECTIVES = {"reward": passes.REWARD, "constraint": passes.LEXICOGRAPHIC,
@@ -40,6 +41,7 @@ class PGISettings:
     periods: int = 0                 # forward periods of a periodic graph (0: from gamma)
     objective: str = "reward"        # reward | constraint | thesis
     fallback_after: int = 3          # constraint objective: iterations with no feasible root
+    exact_prior: bool = True         # deterministic task, small prior: plan on all of it
 
     def validate(self) -> None:
         for name in ("length", "width", "particles", "iterations"):
@@ -70,21 +72,24 @@ def plan_pgi(model, settings: PGISettings, progress=None) -> PlanResult:
     gamma = float(model.discount)
     periods = settings.periods or (_periods_for(gamma, settings.length) if periodic else 1)
     max_steps = _horizon_for(gamma) if periodic else settings.length
-    S0 = model.sample_initial(settings.particles, settings.seed)
+    S0, W0 = initial_particles(model, settings.particles, settings.seed,
+                               settings.exact_prior)
     rng = np.random.default_rng(settings.seed)
     graph = initial_graph(model, S0, settings, periodic, rng)
     objective = OBJECTIVES[settings.objective]
     best, best_key, history, stall, infeasible, fell_back = graph.copy(), None, [], 0, 0, False
+    runner_up: dict = {}                 # (layer, node) -> its second-best action
     k = model.kernels
     p = planner_for(model)
     has_goal = bool(getattr(model, "has_goal", True))
     converged = False
     for it in range(1, settings.iterations + 1):
         seed = settings.seed * 1_000_003 + it
-        fwd = p.forward(S0, graph.action, graph.next, periodic, periods, gamma, seed,
+        fwd = p.forward(S0, W0, graph.action, graph.next, periodic, periods, gamma, seed,
                         model.n_uniforms)
         changed, value, cvalue = _backward(model, p, graph, fwd, periodic, max_steps, gamma,
-                                           seed, has_goal, objective, rng, settings.particles)
+                                           seed, has_goal, objective, rng, settings.particles,
+                                           runner_up)
         history.append((it, value, cvalue, changed))
         key = (cvalue, value) if objective != passes.REWARD else (0.0, value)
         if best_key is None or key > best_key:
@@ -180,42 +185,133 @@ def node_beliefs(model, graph, fwd, cap, rng) -> dict:
     return beliefs
 
 
-def seed_unused_nodes(model, graph, beliefs: dict, rng, seed: int) -> None:
-    """Give every node no particle reaches a belief from a sampled history: the
-    particles of a node of the layer before, after a random other action and one of
-    its observations. Improved on it, the node becomes a real alternative that the
-    layer before can choose (this is how PGI leaves a locally best graph)."""
-    k = model.kernels
-    out = np.empty(model.state_size, np.int32)
-    u = np.zeros(max(model.n_uniforms, 1))
-    for layer in range(graph.length - 1):
-        sources = [key for key in beliefs if key[0] == layer]
-        for q in range(graph.width):
-            if (layer + 1, q) in beliefs or not sources:
+def seed_unused_nodes(model, p, graph, beliefs: dict, rng, runner_up: dict) -> None:
+    """Give every node no particle reaches a belief of its own, so that improved on it
+    the node becomes a real alternative the layer before can choose (this is how PGI
+    leaves a locally best graph). Half of the free nodes of a layer go to branches that
+    share a node with a heavier branch (a node specialised to one of them splits the
+    pair), heaviest first; the rest to every branch of the runner-up actions of the
+    heaviest nodes of the layer before (an alternative needs a node for each of its
+    observations to be chosen); what is left to ``sampled_belief``."""
+    for layer in range(1, graph.length):
+        free = [q for q in range(graph.width) if (layer, q) not in beliefs]
+        if not free:
+            continue
+        sources = sorted((key for key in beliefs if key[0] == layer - 1),
+                         key=lambda key: -float(beliefs[key][1].sum()))
+        pool = shared_branches(model, p, graph, beliefs, layer)[:(len(free) + 1) // 2]
+        for source in sources:
+            second = runner_up.get(source, -1)
+            if second >= 0:
+                pool.extend((S, W) for _, S, W in branches(model, p, *beliefs[source], second))
+        for q in free:
+            belief = pool.pop(0) if pool else sampled_belief(model, p, graph, beliefs,
+                                                             layer, rng, runner_up)
+            if belief is None:
+                break
+            beliefs[(layer, q)] = belief
+
+
+def branches(model, p, S, W, a, seed=0) -> list:
+    """(mass, states, weights) of the particles after action a, one per observation."""
+    if not p._legal_all(S, a):
+        return []
+    after, obs, running = p.step_all(S, a, seed, model.n_uniforms)
+    out = []
+    for o in np.unique(obs[running]):
+        chosen = running & (obs == o)
+        out.append((float(W[chosen].sum()), np.ascontiguousarray(after[chosen]),
+                    np.ascontiguousarray(W[chosen])))
+    return out
+
+
+def shared_branches(model, p, graph, beliefs: dict, layer: int) -> list:
+    """The beliefs of the branches (node of the layer before, observation) that lead
+    into a node together with a heavier branch, heaviest first."""
+    into: dict[int, list] = {}
+    for (l, q), (S, W) in beliefs.items():
+        if l != layer - 1 or not p._legal_all(S, graph.action[l, q]):
+            continue
+        after, obs, running = p.step_all(S, graph.action[l, q], 0, model.n_uniforms)
+        for o in np.unique(obs[running]):
+            chosen = running & (obs == o)
+            target = int(graph.next[l, q, o])
+            into.setdefault(target, []).append(
+                (float(W[chosen].sum()), np.ascontiguousarray(after[chosen]),
+                 np.ascontiguousarray(W[chosen])))
+    flows_after = []
+    for flows in into.values():
+        flows.sort(key=lambda f: -f[0])
+        flows_after.extend(flows[1:])
+    flows_after.sort(key=lambda f: -f[0])
+    return [(S, W) for _, S, W in flows_after]
+
+
+def sampled_belief(model, p, graph, beliefs: dict, layer: int, rng, runner_up: dict):
+    """The particles of a random node of the layer before, after an action and one of
+    the observations it produces (drawn by its weight). Half of the time the action is
+    the node's own, so the belief is one branch of a node that may be shared by several
+    branches (a node specialised to it can split them); otherwise a random action legal
+    for all the particles (a history the graph does not follow yet)."""
+    sources = [key for key in beliefs if key[0] == layer - 1]
+    if not sources:
+        return None
+    source = sources[rng.integers(len(sources))]
+    S, W = beliefs[source]
+    pick = rng.random()
+    second = runner_up.get(source, -1)
+    if pick < 1 / 3 and p._legal_all(S, graph.action[source]):
+        a = int(graph.action[source])
+    elif pick < 2 / 3 and second >= 0:
+        a = second
+    else:
+        legal = [a for a in range(model.n_actions) if p._legal_all(S, a)]
+        if not legal:
+            return None
+        a = legal[rng.integers(len(legal))]
+    after, obs, running = p.step_all(S, a, int(rng.integers(2**31)), model.n_uniforms)
+    if not running.any():
+        return None
+    keys, inverse = np.unique(obs[running], return_inverse=True)
+    mass = np.bincount(inverse, weights=W[running])
+    pick = keys[rng.choice(len(keys), p=mass / mass.sum())]
+    chosen = running & (obs == pick)
+    return np.ascontiguousarray(after[chosen]), np.ascontiguousarray(W[chosen])
+
+
+def replace_duplicates(model, p, graph, beliefs: dict, layer: int, rng) -> list[int]:
+    """Nodes of ``layer`` that act exactly like a lower-numbered twin on their own
+    particles (same action, same edges for every observation those particles produce)
+    give their in-edges to the twin and take a sampled-history belief instead, so the
+    layer's width holds distinct behaviours. Returns the freed nodes."""
+    used = sorted(q for (l, q) in beliefs if l == layer)
+    freed = []
+    for i, q in enumerate(used):
+        S, W = beliefs[(layer, q)]
+        a = graph.action[layer, q]
+        _, obs, running = p.step_all(S, a, 0, model.n_uniforms)
+        seen = np.unique(obs[running])
+        for twin in used[:i]:
+            if twin in freed or graph.action[layer, twin] != a:
                 continue
-            S, W = beliefs[sources[rng.integers(len(sources))]]
-            legal = [a for a in range(model.n_actions)
-                     if all(k.legal(s, a) for s in S)]
-            if not legal:
-                continue
-            a = legal[rng.integers(len(legal))]
-            groups: dict[int, list] = {}
-            for s, w in zip(S, W):
-                u[:] = rng.random(u.shape[0])
-                obs, _, status = k.step(s, a, out, u)
-                if status == 0:
-                    groups.setdefault(int(obs), []).append((out.copy(), w))
-            if not groups:
-                continue
-            keys = sorted(groups)
-            mass = np.array([sum(w for _, w in groups[o]) for o in keys])
-            pick = groups[keys[rng.choice(len(keys), p=mass / mass.sum())]]
-            beliefs[(layer + 1, q)] = (np.array([s for s, _ in pick], np.int32),
-                                       np.array([w for _, w in pick]))
+            if np.array_equal(graph.next[layer, q, seen], graph.next[layer, twin, seen]):
+                prev = layer - 1 if layer > 0 else graph.length - 1
+                into = graph.next[prev] == q
+                graph.next[prev][into] = twin
+                freed.append(q)
+                break
+    for q in freed:
+        belief = (sampled_belief(model, p, graph, beliefs, layer, rng, {})
+                  if layer > 0 else None)
+        if belief is None:
+            del beliefs[(layer, q)]
+        else:
+            beliefs[(layer, q)] = belief
+    return freed
 
 
 def _backward(model, p, graph, fwd, periodic, max_steps, gamma, seed, has_goal, objective,
-              rng, cap):
+              rng, cap, runner_up):
     N, M = graph.action.shape
     changed, root_v, root_c = 0, 0.0, 0.0
     memo = Dict.empty(key_type=types.int64, value_type=types.UniTuple(types.float64, 2))
@@ -223,21 +319,31 @@ def _backward(model, p, graph, fwd, periodic, max_steps, gamma, seed, has_goal, 
     graph.reach[:] = 0.0
     for (layer, q), (_, W) in beliefs.items():
         graph.reach[layer, q] = float(W.sum())
-    seed_unused_nodes(model, graph, beliefs, rng, seed)
+    seed_unused_nodes(model, p, graph, beliefs, rng, runner_up)
+
+    def improve(layer, q):
+        S, W = beliefs[(layer, q)]
+        total = float(W.sum())
+        did, v, c, second = p.improve_node(
+            S, W, layer, q,
+            graph.action, graph.next, gamma, periodic, max_steps, seed, model.n_uniforms,
+            model.n_obs, model.n_actions, has_goal, objective, memo)
+        graph.value[layer, q] = v / total if total > 0 else 0.0
+        runner_up[(layer, q)] = int(second)
+        return int(did), v / total if total > 0 else 0.0, c / total if total > 0 else 0.0
+
     for layer in range(N - 1, -1, -1):
         for q in range(M):
-            if (layer, q) not in beliefs:
-                continue
-            S, W = beliefs[(layer, q)]
-            total = float(W.sum())
-            did, v, c = p.improve_node(
-                S, W, layer, q,
-                graph.action, graph.next, gamma, periodic, max_steps, seed, model.n_uniforms,
-                model.n_obs, model.n_actions, has_goal, objective, memo)
-            changed += int(did)
-            graph.value[layer, q] = v / total if total > 0 else 0.0
-            if layer == 0 and q == 0:
-                root_v, root_c = v / total, c / total
+            if (layer, q) in beliefs:
+                did, v, c = improve(layer, q)
+                changed += did
+                if layer == 0 and q == 0:
+                    root_v, root_c = v, c
+        for q in replace_duplicates(model, p, graph, beliefs, layer, rng):
+            changed += 1
+            graph.reach[layer, q] = 0.0
+            if (layer, q) in beliefs:
+                improve(layer, q)
     return changed, root_v, root_c
 
 

@@ -1,0 +1,34 @@
+"""The initial belief a planner starts from, as weighted particles."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .exact import initial_support
+
+
+def support_size(model) -> int:
+    """How many initial states the prior gives positive probability."""
+    _, cum, length = model.prior_tables()
+    size = 1
+    for slot in range(length.shape[0]):
+        probs = np.diff(np.concatenate([[0.0], cum[slot, :int(length[slot])]]))
+        size *= int(np.count_nonzero(probs > 0))
+    return size
+
+
+def initial_particles(model, n: int, seed: int, exact: bool = True):
+    """(states int32[k, S], weights float64[k]) summing to 1.
+
+    When the task is deterministic and its prior has at most ``n`` states, every one of
+    them with its exact probability: planning then sees the true initial belief instead
+    of a sample of it (with 1000 samples of 32 coin configurations, a policy fitted to
+    the sample loses about 1% against the true prior). Otherwise ``n`` samples of
+    weight 1/n.
+    """
+    if exact and model.n_uniforms == 0 and support_size(model) <= n:
+        support = initial_support(*model.prior_tables(), model.sample_initial(1, seed)[0])
+        states = np.array([s for s, _ in support], np.int32)
+        weights = np.array([p for _, p in support])
+        return states, weights / weights.sum()
+    return model.sample_initial(n, seed), np.full(n, 1.0 / n)
