@@ -8,9 +8,10 @@ import sys
 from ipu import __version__
 from ipu.dsl.errors import TaskError, TaskErrors
 
+from ipu.runtime.knowledge import KnowledgeError
 from ipu.runtime.policy_file import PolicyFileError
 
-from . import commands, compile_cmd, export_cmd, plan_cmd
+from . import commands, compile_cmd, export_cmd, plan_cmd, run_cmd
 from .report import EXIT_BAD_INPUT, EXIT_OK, print_errors, report_bug
 
 
@@ -36,6 +37,7 @@ def build_parser() -> argparse.ArgumentParser:
     plan_cmd.add_plan(sub)
     plan_cmd.add_simulate(sub)
     plan_cmd.add_graph(sub)
+    run_cmd.add_run(sub)
     export_cmd.add_export(sub)
     commands.add_schema(sub)
     return p
@@ -59,7 +61,7 @@ def main(argv=None) -> int:
     except (TaskError, TaskErrors) as exc:
         print_errors(exc)
         return EXIT_BAD_INPUT
-    except PolicyFileError as exc:
+    except (PolicyFileError, KnowledgeError) as exc:
         print(f"ipu: error: {exc.message}", file=sys.stderr)
         if exc.hint:
             print(f"  hint: {exc.hint}", file=sys.stderr)

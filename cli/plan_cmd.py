@@ -41,9 +41,12 @@ def add_plan(sub) -> None:
                    "neither goal nor horizon")
     p.add_argument("--threads", type=int, default=None, metavar="T",
                    help="numba threads (the passes are serial today; kept for scripts)")
+    p.add_argument("--knowledge", metavar="FILE",
+                   help="start from what earlier trials learnt (written by ipu run "
+                   "--knowledge FILE); a missing file is no knowledge yet")
     p.add_argument("-o", "--output", metavar="POLICY", default="policy.json")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    p.add_argument("--quiet", action="store_true", help="no progress line")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(run=run_plan)
 
 
@@ -69,9 +72,12 @@ def _settings(args):
 
 def run_plan(args) -> int:
     from ipu.runtime.pgi import SettingsError
+    from ipu.runtime.knowledge import apply_knowledge, read_knowledge
     spec, task = load_checked(args)
     print_warnings(task.warnings)
     model = compile_checked(args, task)
+    knowledge = read_knowledge(args.knowledge, model) if args.knowledge else ({}, 0)
+    model = apply_knowledge(model, knowledge[0])
     try:
         settings = _settings(args)
         settings.validate()
@@ -90,7 +96,7 @@ def run_plan(args) -> int:
     if _progress(args):
         sys.stderr.write("\n")
     doc = _document(args, model, task, settings, graph, value, cvalue, iterations,
-                    converged, notes)
+                    converged, notes, knowledge)
     from ipu.runtime.policy_file import write_policy
     write_policy(args.output, doc)
     summary = {"solver": args.solver, "value": value, "iterations": iterations,
@@ -139,10 +145,11 @@ def _bad(message, hint):
 
 
 def _document(args, model, task, settings, graph, value, cvalue, iterations, converged,
-              notes):
+              notes, knowledge):
     from dataclasses import asdict
 
     from ipu.runtime.beliefs import node_statistics
+    from ipu.runtime.knowledge import knowledge_json
     from ipu.runtime.policy_file import policy_document
     stats = {}
     if args.solver != "random":
@@ -150,11 +157,15 @@ def _document(args, model, task, settings, graph, value, cvalue, iterations, con
                                                                     settings.seed),
                                 settings.seed)
     params = {name: _param_text(p, task) for name, p in task.params.items()}
-    return policy_document(model, graph, task_path=args.task, params=params,
-                           solver=args.solver, settings=asdict(settings) | {"prefs": args.prefs},
-                           seed=args.seed, value=value, constraint_value=cvalue,
-                           iterations=iterations, converged=converged, notes=notes,
-                           beliefs=stats)
+    doc = policy_document(model, graph, task_path=args.task, params=params,
+                          solver=args.solver, settings=asdict(settings) | {"prefs": args.prefs},
+                          seed=args.seed, value=value, constraint_value=cvalue,
+                          iterations=iterations, converged=converged, notes=notes,
+                          beliefs=stats)
+    if knowledge[0]:
+        doc["knowledge"] = {"file": args.knowledge, "trials": knowledge[1],
+                            "marginals": knowledge_json(model, knowledge[0])}
+    return doc
 
 
 def _param_text(p, task) -> str:
@@ -172,6 +183,7 @@ def load_policy_model(path, task_override=None):
     """Read a policy file and rebuild its task's Model; refuse a hash mismatch."""
     from argparse import Namespace
 
+    from ipu.runtime.knowledge import apply_knowledge, knowledge_from_json
     from ipu.runtime.policy_file import check_task_hash, graph_from_document, read_policy
     doc = read_policy(path)
     settings = doc["solver"]["settings"]
@@ -181,6 +193,8 @@ def load_policy_model(path, task_override=None):
     _, task = load_checked(ns)
     model = compile_checked(ns, task)
     check_task_hash(doc, model, path)
+    if "knowledge" in doc:
+        model = apply_knowledge(model, knowledge_from_json(model, doc["knowledge"]["marginals"]))
     return doc, graph_from_document(doc), model
 
 

@@ -1,10 +1,10 @@
 """The numba passes of planning: forward, rollout, node improvement, episodes.
 
 This file is a template: ``runtime/planner.py`` compiles a copy of it per task, next
-to the task's cached kernels, with the Model's ``step``, ``legal`` and ``constraint``
-bound as module globals. (numba cannot cache a function that receives other jitted
+to the task's cached kernels, with the Model's ``step``, ``legal``, ``constraint`` and
+``obs_likelihood`` bound as module globals. (numba cannot cache a function that receives other jitted
 functions as arguments, so passing the kernels in would recompile every run.) The
-passes therefore know nothing about any task but those three names.
+passes therefore know nothing about any task but those four names.
 Objectives: 0 reward; 1 constraint first, reward to break ties (lexicographic, with
 the constraint value discounted so that finishing early wins); 2 the thesis' rule
 (constraint value alone where some choice has one, else reward).
@@ -288,6 +288,40 @@ def _choose_edges(weight, obs_k, run_k, val_k, con_k, imm, imm_c, current, n_obs
         v_sum += gamma * vs[o, best]
         c_sum += cs[o, best]
     return edges, v_sum, c_sum
+
+
+# ---------------------------------------------------------------- belief tracking
+
+
+@njit(cache=True)
+def filter_step(states, weights, a, o, seed, depth, n_u):
+    """One step of the particle filter: every particle moved under action a (its own
+    random numbers), then weighted by the likelihood of the observation o. Returns the
+    moved particles, their new (unnormalised) weights and the first fault status met
+    (0 when none)."""
+    n, D = states.shape
+    after = np.empty((n, D), np.int32)
+    w = np.zeros(n)
+    u = np.empty(max(n_u, 1))
+    fault = 0
+    for j in range(n):
+        if weights[j] <= 0.0:
+            after[j] = states[j]
+            continue
+        if not legal(states[j], a):
+            after[j] = states[j]
+            continue
+        _draw(u, seed, j, depth)
+        _, _, status = step(states[j], a, after[j], u)
+        if status < 0:
+            fault = status if fault == 0 else fault
+            continue
+        p = obs_likelihood(states[j], a, after[j], o)
+        if p < 0:
+            fault = int(p) if fault == 0 else fault
+            continue
+        w[j] = weights[j] * p
+    return after, w, fault
 
 
 # ---------------------------------------------------------------- episodes

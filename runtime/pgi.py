@@ -64,16 +64,22 @@ class PlanResult:
     fell_back: bool = False                          # constraints unsatisfiable: reward used
 
 
-def plan_pgi(model, settings: PGISettings, progress=None) -> PlanResult:
-    """Improve a policy graph for ``model``; ``progress(it, value, cvalue, elapsed)``."""
+def plan_pgi(model, settings: PGISettings, progress=None, initial=None) -> PlanResult:
+    """Improve a policy graph for ``model``; ``progress(it, value, cvalue, elapsed)``.
+    ``initial``: (states, weights) to plan from instead of the task's initial belief
+    (replanning from a tracked belief)."""
     settings.validate()
     start = time.perf_counter()
     periodic = _periodic(model, settings)
     gamma = float(model.discount)
     periods = settings.periods or (_periods_for(gamma, settings.length) if periodic else 1)
     max_steps = _horizon_for(gamma) if periodic else settings.length
-    S0, W0 = initial_particles(model, settings.particles, settings.seed,
-                               settings.exact_prior)
+    if initial is None:
+        S0, W0 = initial_particles(model, settings.particles, settings.seed,
+                                   settings.exact_prior)
+    else:
+        S0 = np.ascontiguousarray(initial[0], np.int32)
+        W0 = np.asarray(initial[1], np.float64) / float(np.sum(initial[1]))
     rng = np.random.default_rng(settings.seed)
     graph = initial_graph(model, S0, settings, periodic, rng)
     objective = OBJECTIVES[settings.objective]
@@ -107,8 +113,22 @@ def plan_pgi(model, settings: PGISettings, progress=None) -> PlanResult:
             converged = True
             break
     value, cvalue = best_key[1], best_key[0]
+    measure_reach(model, best, S0, W0, settings.seed, periods)
     return PlanResult(best, value, cvalue, len(history), converged,
                       time.perf_counter() - start, history, fell_back)
+
+
+def measure_reach(model, graph: PolicyGraph, S0, W0, seed: int, periods: int = 0) -> None:
+    """Set ``graph.reach``: the discounted share of the particles (S0, W0) that visit each
+    node. The executor replans where an observation leads to a node of reach 0."""
+    if not periods:
+        periods = _periods_for(float(model.discount), graph.length) if graph.periodic else 1
+    _, node, weight, count = planner_for(model).forward(
+        S0, W0, graph.action, graph.next, graph.periodic, periods, float(model.discount),
+        seed, model.n_uniforms)
+    graph.reach[:] = 0.0
+    for layer in range(graph.length):
+        np.add.at(graph.reach[layer], node[layer, :count[layer]], weight[layer, :count[layer]])
 
 
 def _periodic(model, settings) -> bool:
@@ -203,7 +223,7 @@ def seed_unused_nodes(model, p, graph, beliefs: dict, rng, runner_up: dict) -> N
         for source in sources:
             second = runner_up.get(source, -1)
             if second >= 0:
-                pool.extend((S, W) for _, S, W in branches(model, p, *beliefs[source], second))
+                pool.extend((S, W) for _, _, S, W in branches(model, p, *beliefs[source], second))
         for q in free:
             belief = pool.pop(0) if pool else sampled_belief(model, p, graph, beliefs,
                                                              layer, rng, runner_up)
@@ -213,14 +233,15 @@ def seed_unused_nodes(model, p, graph, beliefs: dict, rng, runner_up: dict) -> N
 
 
 def branches(model, p, S, W, a, seed=0) -> list:
-    """(mass, states, weights) of the particles after action a, one per observation."""
+    """(observation, mass, states, weights) of the particles after action a, one per
+    observation they produce."""
     if not p._legal_all(S, a):
         return []
     after, obs, running = p.step_all(S, a, seed, model.n_uniforms)
     out = []
     for o in np.unique(obs[running]):
         chosen = running & (obs == o)
-        out.append((float(W[chosen].sum()), np.ascontiguousarray(after[chosen]),
+        out.append((int(o), float(W[chosen].sum()), np.ascontiguousarray(after[chosen]),
                     np.ascontiguousarray(W[chosen])))
     return out
 
@@ -230,21 +251,15 @@ def shared_branches(model, p, graph, beliefs: dict, layer: int) -> list:
     into a node together with a heavier branch, heaviest first."""
     into: dict[int, list] = {}
     for (l, q), (S, W) in beliefs.items():
-        if l != layer - 1 or not p._legal_all(S, graph.action[l, q]):
-            continue
-        after, obs, running = p.step_all(S, graph.action[l, q], 0, model.n_uniforms)
-        for o in np.unique(obs[running]):
-            chosen = running & (obs == o)
-            target = int(graph.next[l, q, o])
-            into.setdefault(target, []).append(
-                (float(W[chosen].sum()), np.ascontiguousarray(after[chosen]),
-                 np.ascontiguousarray(W[chosen])))
-    flows_after = []
+        if l == layer - 1:
+            for o, mass, after, w in branches(model, p, S, W, graph.action[l, q]):
+                into.setdefault(int(graph.next[l, q, o]), []).append((mass, after, w))
+    lighter = []
     for flows in into.values():
         flows.sort(key=lambda f: -f[0])
-        flows_after.extend(flows[1:])
-    flows_after.sort(key=lambda f: -f[0])
-    return [(S, W) for _, S, W in flows_after]
+        lighter.extend(flows[1:])
+    lighter.sort(key=lambda f: -f[0])
+    return [(S, W) for _, S, W in lighter]
 
 
 def sampled_belief(model, p, graph, beliefs: dict, layer: int, rng, runner_up: dict):

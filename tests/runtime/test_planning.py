@@ -71,9 +71,10 @@ def test_questions_pay_at_height_limit_one(box_model):
     assert stats.mean_discounted_reward >= 0.97 * v_ask - stats.ci95_discounted_reward
 
 
-@pytest.mark.parametrize("yellow", [0, 2, 3])
+@pytest.mark.parametrize("yellow", [0, 1, 2, 3, 4])
 def test_colour_constraint_is_met_when_it_can_be(box_model, yellow):
-    model = box_model(boxes=5, prefs="tasks/prefs/no_yellow_on_level_1.yaml",
+    # Thesis E9: six boxes, 0..4 of the five movable ones yellow.
+    model = box_model(boxes=6, prefs="tasks/prefs/no_yellow_on_level_1.yaml",
                       yellow_boxes=yellow)
     plan = plan_pgi(model, PGISettings(length=15, width=10, particles=300, iterations=20,
                                        seed=1, objective="constraint"))
@@ -83,8 +84,8 @@ def test_colour_constraint_is_met_when_it_can_be(box_model, yellow):
 
 
 def test_impossible_colour_constraint_falls_back_to_reward(box_model):
-    model = box_model(boxes=5, prefs="tasks/prefs/no_yellow_on_level_1.yaml", yellow_boxes=4)
-    assert model  # four movable boxes, all yellow: level 1 must hold a yellow box
+    model = box_model(boxes=6, prefs="tasks/prefs/no_yellow_on_level_1.yaml", yellow_boxes=5)
+    assert model  # five movable boxes, all yellow: level 1 must hold a yellow box
     plan = plan_pgi(model, PGISettings(length=15, width=10, particles=300, iterations=20,
                                        seed=1, objective="constraint"))
     stats = simulate_graph(model, plan.graph, episodes=500, seed=9)

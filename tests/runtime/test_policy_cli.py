@@ -68,3 +68,44 @@ def test_impossible_settings_exit_2(tmp_path, option, capsys):
     code = main(["plan", TASK, "-p", "boxes=2", "--quiet", "-o", str(out), *option])
     assert code == 2 and not out.exists()
     assert "must be at least 1" in capsys.readouterr().err
+
+
+def test_run_reports_the_contract_fields_and_writes_log_and_knowledge(tmp_path, capsys):
+    policy = plan(tmp_path)
+    log, knowledge = tmp_path / "run.jsonl", tmp_path / "k.json"
+    capsys.readouterr()
+    assert main(["run", str(policy), "--hidden", "unknown_1.coin=1,unknown_2.coin=0",
+                 "--log", str(log), "--knowledge", str(knowledge), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    for field in ("success", "actions", "questions", "fallen", "log"):
+        assert field in out
+    assert out["success"] and out["actions"] == len(log.read_text().splitlines())
+    kept = json.loads(knowledge.read_text())
+    assert kept["trials"] == 1 and "unknown_1.coin" in kept["marginals"]
+    # the next plan starts from it, and says so in the policy file
+    again = plan(tmp_path, "again.json", "--knowledge", str(knowledge))
+    assert json.loads(again.read_text())["knowledge"]["marginals"] == kept["marginals"]
+    assert main(["run", str(again), "--knowledge", str(knowledge), "--json"]) == 0
+    assert json.loads(knowledge.read_text())["trials"] == 2
+
+
+@pytest.mark.parametrize("hidden, message", [
+    ("unknown_1.coin", "not NAME=VALUE"),
+    ("unknown_7.coin=1", "not NAME=VALUE"),
+    ("unknown_1.coin=5", "takes 0..1"),
+])
+def test_run_refuses_bad_hidden_values(tmp_path, capsys, hidden, message):
+    policy = plan(tmp_path)
+    capsys.readouterr()
+    assert main(["run", str(policy), "--hidden", hidden]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_plan_refuses_a_damaged_knowledge_file(tmp_path, capsys):
+    bad = tmp_path / "k.json"
+    bad.write_text("{not json")
+    out = tmp_path / "p.json"
+    assert main(["plan", TASK, "-p", "boxes=3", *QUICK, "--knowledge", str(bad),
+                 "-o", str(out)]) == 2
+    assert "not a readable knowledge file" in capsys.readouterr().err
+    assert not out.exists()

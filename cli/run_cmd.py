@@ -1,0 +1,173 @@
+"""`ipu run`: execute a policy once against a world, asking a user the policy's questions,
+tracking the belief, replanning when the graph cannot be followed; keep what was learnt."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from .plan_cmd import load_policy_model
+from .report import EXIT_BAD_INPUT, EXIT_OK
+
+
+def add_run(sub) -> None:
+    p = sub.add_parser("run", help="execute a policy once, asking the user its questions",
+                       description="Execute the policy against a world: follow the graph, "
+                       "track the belief with particles, replan from the belief when the "
+                       "graph cannot be followed, ask the user where the policy asks. Only "
+                       "the task's own model is a world so far (--world model).",
+                       epilog="example: ipu run p.json --hidden unknown_1.coin=1 "
+                       "--knowledge k.json --log run.jsonl")
+    p.add_argument("policy", metavar="POLICY")
+    p.add_argument("--world", choices=("model",), default="model",
+                   help="model: the task's own model, with hidden values from --hidden or "
+                   "sampled from the policy's initial belief")
+    p.add_argument("--user", default="truthful", metavar="truthful|terminal|noisy:P",
+                   help="who answers questions: the world's truth (with the task's "
+                   "reliability), a person at this terminal, or right with probability P")
+    p.add_argument("--hidden", default="", metavar="K=V,...",
+                   help="true values of hidden properties, e.g. unknown_1.coin=1")
+    p.add_argument("--knowledge", metavar="FILE",
+                   help="after the trial, store what was learnt about hidden static "
+                   "properties here (read it with ipu plan --knowledge FILE)")
+    p.add_argument("--log", metavar="FILE.jsonl", help="one JSON line per action")
+    p.add_argument("--seed", type=int, default=0, metavar="S")
+    p.add_argument("--task", metavar="TASK", help="the task file, if it has moved")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run=run_run)
+
+
+def run_run(args) -> int:
+    from ipu.runtime.execute import ModelWorld, execute
+    from ipu.runtime.knowledge import read_knowledge, static_hidden_slots, write_knowledge
+    from ipu.runtime.pgi import PGISettings
+    from ipu.runtime.policy_file import atomic_write_bytes
+    from ipu.runtime.tracking import ImpossibleHistory
+    doc, graph, model = load_policy_model(args.policy, args.task)
+    try:
+        user = _user(args.user, args.seed)
+        state = _true_state(model, args.hidden, args.seed)
+    except ValueError as exc:
+        return _bad(*exc.args)
+    trials = read_knowledge(args.knowledge, model)[1] if args.knowledge else 0
+    settings = _replan_settings(doc, PGISettings)
+    world = ModelWorld(model, state, args.seed)
+    show = None if args.json else _printer(model)
+    try:
+        trial = execute(model, graph, world, user, settings, args.seed, on_step=show)
+    except ImpossibleHistory as exc:
+        return _bad(str(exc), "the answers contradict each other or the task's model")
+    except NoAnswer as exc:
+        return _bad(*exc.args)
+    if args.log:
+        lines = "".join(json.dumps(step, sort_keys=True) + "\n" for step in trial.steps)
+        atomic_write_bytes(Path(args.log), lines.encode("utf-8"))
+    if args.knowledge and trial.status != 0:
+        slots = static_hidden_slots(model)
+        write_knowledge(args.knowledge, model, trial.belief.marginals(slots), trials + 1)
+    summary = _summary(model, trial, args)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        for key, value in summary.items():
+            if key != "totals":
+                print(f"  {key:<20} {value}")
+    return EXIT_OK
+
+
+def _user(text: str, seed: int):
+    from ipu.runtime.execute import NoisyUser, TerminalUser, TruthfulUser
+    if text == "truthful":
+        return TruthfulUser()
+    if text == "terminal":
+        return TerminalUser(ask=_ask, say=lambda line: print(line, file=sys.stderr))
+    if text.startswith("noisy:"):
+        try:
+            p = float(text[len("noisy:"):])
+        except ValueError:
+            p = -1.0
+        if 0.0 <= p <= 1.0:
+            return NoisyUser(p, seed)
+    raise ValueError(f"--user {text}: expected truthful, terminal or noisy:P with P in 0..1",
+                     "e.g. --user noisy:0.9")
+
+
+class NoAnswer(Exception):
+    """(message, hint): the person at the terminal gave no answer."""
+
+
+def _ask(prompt: str) -> str:
+    sys.stderr.write(prompt)
+    sys.stderr.flush()
+    line = sys.stdin.readline()
+    if not line:
+        raise NoAnswer("no answer: standard input ended", "answer on the terminal, or "
+                         "use --user truthful")
+    return line
+
+
+def _true_state(model, text: str, seed: int):
+    """The world's initial state: sampled from the policy's belief, then --hidden."""
+    state = model.sample_initial(1, seed + 104_729)[0].copy()
+    names = {model.layout.names[s]: s for s in model.hidden_slots}
+    for item in filter(None, (x.strip() for x in text.split(","))):
+        name, sep, value = item.partition("=")
+        if not sep or name.strip() not in names:
+            raise ValueError(f"--hidden {item}: not NAME=VALUE with a hidden property NAME",
+                             "hidden properties: " + ", ".join(names))
+        slot = names[name.strip()]
+        obj, prop = model.layout.slots[slot]
+        lo, hi = model.task.objects[obj].domains[prop]
+        try:
+            v = int(value)
+        except ValueError:
+            v = None
+        if v is None or not lo <= v <= hi:
+            raise ValueError(f"--hidden {item}: {name.strip()} takes {lo}..{hi}",
+                             f"e.g. --hidden {name.strip()}={lo}")
+        state[slot] = v
+    return state
+
+
+def _replan_settings(doc, settings_type):
+    """The policy's own solver settings, for plans made during execution."""
+    known = settings_type.__dataclass_fields__
+    kept = {k: v for k, v in doc["solver"]["settings"].items() if k in known}
+    return settings_type(**kept)
+
+
+def _printer(model):
+    def show(step):
+        mark = "  (replanned: " + step["replanned"] + ")" if step["replanned"] else ""
+        print(f"{step['t']:3d}  {step['action']:<28} → {step['observation']}{mark}")
+    return show
+
+
+def _summary(model, trial, args) -> dict:
+    totals = observation_totals(model, trial.steps)
+    return {"success": trial.success, "actions": trial.actions,
+            "questions": trial.questions, "fallen": totals.get("fallen"),
+            "discounted_reward": round(trial.discounted_reward, 9),
+            "replans": trial.replans, "surprises": trial.surprises,
+            "status": trial.status, "log": args.log, "knowledge": args.knowledge,
+            "totals": totals}
+
+
+def observation_totals(model, steps) -> dict:
+    """Per integer observation channel, the sum of its values over the trial (the
+    contract's ``fallen`` is that sum for a channel called ``fallen``)."""
+    index = {name: i for i, name in enumerate(model.obs_names)}
+    totals: dict[str, int] = {}
+    for step in steps:
+        symbol = index[step["observation"]]
+        sig = model.alphabet.owner(symbol)
+        for channel, i in zip(sig.channels, sig.decode(symbol)):
+            if channel.ty.kind == "int" and i < len(channel.values):
+                totals[channel.name] = totals.get(channel.name, 0) + int(channel.values[i])
+    return totals
+
+
+def _bad(message, hint):
+    print(f"ipu: error: {message}\n  hint: {hint}", file=sys.stderr)
+    return EXIT_BAD_INPUT

@@ -1,0 +1,174 @@
+"""Executing a policy graph against a world, with belief tracking and replanning.
+
+The executor follows the graph observation by observation and keeps a particle belief
+(runtime/tracking.py). It plans again from the current belief, instead of failing, when
+the graph runs out of layers, when the observation leads to a node the plan never
+reached (no particle was there, so its action was never fitted), when the next action
+is not legal in every state the belief holds possible, or when no particle predicted
+the observation. Questions go to a ``User``; a world knows nothing of the graph.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .pgi import PGISettings, plan_pgi
+from .rng import uniform
+from .tracking import ParticleBelief
+
+RUNNING, GOAL = 0, 1
+
+
+class ModelWorld:
+    """The task's own model as the world: a true state, stepped by the kernels."""
+
+    def __init__(self, model, state, seed: int):
+        self.model, self.state, self.seed = model, np.array(state, np.int32), seed
+        self._k = 0
+
+    def step(self, action: int):
+        k = self.model.kernels
+        if not k.legal(self.state, action):
+            raise RuntimeError(f"the world refuses {self.model.describe_action(action)}")
+        u = np.array([uniform(self.seed, 0, self._k, j)
+                      for j in range(max(self.model.n_uniforms, 1))])
+        out = np.empty_like(self.state)
+        obs, reward, status = k.step(self.state, int(action), out, u)
+        if status < 0:
+            raise RuntimeError(self.model.fault_message(status))
+        self.state, self._k = out, self._k + 1
+        return int(obs), float(reward), int(status)
+
+
+class TruthfulUser:
+    """Answers as the world does (the task's own reliability and availability)."""
+
+    def answer(self, model, action: int, world_obs: int) -> int:
+        return world_obs
+
+
+class NoisyUser:
+    """Right with probability p; otherwise one of the other possible answers."""
+
+    def __init__(self, p: float, seed: int):
+        self.p, self.rng = p, np.random.default_rng([seed, 17])
+
+    def answer(self, model, action: int, world_obs: int) -> int:
+        if self.rng.random() < self.p:
+            return world_obs
+        others = [o for o in answers_of(model, action) if o != world_obs]
+        return int(self.rng.choice(others)) if others else world_obs
+
+
+class TerminalUser:
+    """A person at a terminal picks the answer from a numbered list."""
+
+    def __init__(self, ask=input, say=print):
+        self.ask, self.say = ask, say
+
+    def answer(self, model, action: int, world_obs: int) -> int:
+        options = answers_of(model, action)
+        self.say(f"The robot asks: {model.describe_action(action)}")
+        for i, o in enumerate(options, 1):
+            self.say(f"  {i}. {model.describe_obs(o)}")
+        while True:
+            text = self.ask(f"answer 1-{len(options)}: ").strip()
+            if text.isdigit() and 1 <= int(text) <= len(options):
+                return options[int(text) - 1]
+            self.say(f"please type a number from 1 to {len(options)}")
+
+
+def answers_of(model, action: int) -> list[int]:
+    """The observation symbols an action can produce (its signature's block)."""
+    schema = model.task.ground_actions[int(action)].schema
+    sig = model.alphabet.signature_of(schema)
+    return list(range(sig.offset, sig.offset + sig.size))
+
+
+@dataclass
+class Trial:
+    steps: list = field(default_factory=list)      # one dict per action (the log)
+    status: int = RUNNING
+    discounted_reward: float = 0.0
+    replans: int = 0
+    surprises: int = 0
+    belief: ParticleBelief | None = None
+
+    @property
+    def success(self) -> bool:
+        return self.status == GOAL
+
+    @property
+    def actions(self) -> int:
+        return len(self.steps)
+
+    @property
+    def questions(self) -> int:
+        return sum(1 for s in self.steps if s["question"])
+
+
+def execute(model, graph, world, user, settings: PGISettings, seed: int = 0,
+            max_steps: int | None = None, on_step=None) -> Trial:
+    """Run one trial. ``settings`` are used for replanning; ``on_step(record)`` sees
+    each step as it happens."""
+    belief = ParticleBelief(model, settings.particles, seed)
+    trial, gamma = Trial(belief=belief), float(model.discount)
+    limit = max_steps or model.horizon or 10 * graph.length
+    layer, q, why = 0, 0, None
+    for t in range(limit):
+        if why is None and not belief.legal(graph.action[layer, q]):
+            why = "the next action is not legal in every state the belief allows"
+        if why is not None:
+            graph = _replan(model, belief, settings, seed + 1 + trial.replans)
+            trial.replans += 1
+            layer, q = 0, 0
+        a = int(graph.action[layer, q])
+        obs, reward, status = world.step(a)
+        question = bool(model.is_oracle[a])
+        if question:
+            obs = user.answer(model, a, obs)
+        expected = belief.update(a, obs)
+        trial.surprises += not expected
+        trial.discounted_reward += gamma ** t * reward
+        record = {"t": t, "layer": layer, "node": q, "action": model.describe_action(a),
+                  "observation": model.describe_obs(obs), "reward": reward,
+                  "status": status, "question": question, "replanned": why,
+                  "belief": _named(belief.marginals())}
+        trial.steps.append(record)
+        if on_step:
+            on_step(record)
+        if status != RUNNING:
+            trial.status = status
+            break
+        why = _next_node(graph, layer, q, obs, expected)
+        if why is None:
+            layer, q = _advance(graph, layer, q, obs)
+    return trial
+
+
+def _next_node(graph, layer, q, obs, expected):
+    """Why the graph cannot be followed after this observation (None when it can)."""
+    if not expected:
+        return "no particle predicted the observation"
+    if layer + 1 == graph.length and not graph.periodic:
+        return "the graph ran out of layers"
+    nxt_layer = (layer + 1) % graph.length
+    if graph.reach[nxt_layer, graph.next[layer, q, obs]] <= 0:
+        return "the observation leads to a node the plan never reached"
+    return None
+
+
+def _advance(graph, layer, q, obs):
+    return (layer + 1) % graph.length, int(graph.next[layer, q, obs])
+
+
+def _replan(model, belief, settings: PGISettings, seed: int):
+    S, W = belief.particles()
+    replan = PGISettings(**{**settings.__dict__, "seed": seed})
+    return plan_pgi(model, replan, initial=(S, W)).graph
+
+
+def _named(marginals: dict) -> dict:
+    return {name: {str(v): p for v, p in dist.items()} for name, dist in marginals.items()}

@@ -1,0 +1,104 @@
+"""Knowledge kept across trials (thesis §3.4.1).
+
+After a trial, what the robot has learned about the objects' hidden *static* properties
+(the coins in the boxes) is still true in the next trial with the same objects; dynamic
+properties start again from the task's initial state. A knowledge file holds the final
+belief's marginal of every hidden static property; the next plan starts from them
+(``Model.with_knowledge``). Marginals, not the joint: the thesis keeps one distribution
+per object, and a file people can read and edit needs no more.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from .policy_file import atomic_write_bytes
+
+FORMAT = "ipu-knowledge"
+VERSION = 1
+
+
+class KnowledgeError(ValueError):
+    def __init__(self, message: str, hint: str | None = None):
+        super().__init__(message)
+        self.message, self.hint = message, hint
+
+
+def static_hidden_slots(model) -> list[int]:
+    """State slots of hidden (or unobservable) properties that never change."""
+    types, objects = model.task.types, model.task.objects
+    out = []
+    for slot in model.hidden_slots:
+        obj, prop = model.layout.slots[slot]
+        if not types[objects[obj].type_name].prop(prop).dynamic:
+            out.append(slot)
+    return out
+
+
+def knowledge_document(model, marginals: dict, trials: int) -> dict:
+    """``marginals``: slot name ("box_1.coin") -> {value: probability}."""
+    return {"format": FORMAT, "version": VERSION, "task": model.task.name,
+            "trials": trials,
+            "marginals": {name: {str(v): p for v, p in dist.items()}
+                          for name, dist in sorted(marginals.items())}}
+
+
+def write_knowledge(path, model, marginals: dict, trials: int) -> None:
+    text = json.dumps(knowledge_document(model, marginals, trials), indent=1, sort_keys=True)
+    atomic_write_bytes(Path(path), (text + "\n").encode("utf-8"))
+
+
+def read_knowledge(path, model) -> tuple[dict, int]:
+    """(marginals for ``Model.with_knowledge``, trials so far); a missing file is no
+    knowledge yet. Refuses another task's file or names the task does not have."""
+    path = Path(path)
+    if not path.exists():
+        return {}, 0
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise KnowledgeError(f"{path}: not a readable knowledge file ({exc})",
+                             "delete it to start without knowledge") from None
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT or doc.get("version") != VERSION:
+        raise KnowledgeError(f"{path}: not an ipu knowledge file (version {VERSION})",
+                             "delete it to start without knowledge")
+    if doc.get("task") != model.task.name:
+        raise KnowledgeError(f"{path}: knowledge about task '{doc.get('task')}', not "
+                             f"'{model.task.name}'", "use another --knowledge file")
+    return knowledge_from_json(model, doc.get("marginals") or {}, f"{path}: "), \
+        int(doc.get("trials", 0))
+
+
+def knowledge_from_json(model, data: dict, where: str = "") -> dict:
+    """{"box_1.coin": {"0": p, ...}} -> {("box_1", "coin"): {0: p, ...}}."""
+    names = {model.layout.names[s]: s for s in static_hidden_slots(model)}
+    marginals = {}
+    for name, dist in data.items():
+        if name not in names:
+            raise KnowledgeError(f"{where}'{name}' is not a hidden static property of "
+                                 f"this task", "known: " + ", ".join(sorted(names)))
+        obj, prop = model.layout.slots[names[name]]
+        try:
+            marginals[(model.task.objects[obj].name, prop)] = {
+                int(v): float(p) for v, p in dist.items()}
+        except (TypeError, ValueError, AttributeError):
+            raise KnowledgeError(f"{where}the distribution of '{name}' is damaged") from None
+    return marginals
+
+
+def knowledge_json(model, marginals: dict) -> dict:
+    """The inverse of ``knowledge_from_json``."""
+    return {f"{name}.{prop}": {str(v): p for v, p in sorted(dist.items())}
+            for (name, prop), dist in sorted(marginals.items())}
+
+
+def apply_knowledge(model, marginals: dict):
+    """The model whose initial belief takes the kept marginals."""
+    if not marginals:
+        return model
+    try:
+        return model.with_knowledge(marginals)
+    except ValueError as exc:
+        raise KnowledgeError(f"the knowledge does not fit this task: {exc}",
+                             "delete the knowledge file or plan without --knowledge") from None
