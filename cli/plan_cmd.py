@@ -10,7 +10,8 @@ from pathlib import Path
 from .commands import add_task_options, compile_checked, load_checked
 from .report import EXIT_BAD_INPUT, EXIT_OK, print_warnings
 
-SOLVERS = ("pgi", "cpgi", "exact", "random")
+SOLVERS = ("pgi", "cpgi", "exact", "random", "greedy")
+BASELINES = ("random", "greedy")
 
 
 class BadPlanInput(Exception):
@@ -24,7 +25,8 @@ def add_plan(sub) -> None:
     p = sub.add_parser("plan", help="plan a policy graph and write a policy file",
                        description="Plan offline with policy graph improvement (pgi), its "
                        "constrained variant (cpgi), the exact solver for small deterministic "
-                       "tasks (exact), or the random baseline (random).",
+                       "tasks (exact), or a baseline: the thesis' random useful-action "
+                       "policy (random) or greedy one-step with belief tracking (greedy).",
                        epilog="example: ipu plan tasks/box_stacking.yaml -p boxes=6 -o p.json")
     add_task_options(p)
     p.add_argument("--solver", choices=SOLVERS, default="pgi")
@@ -123,13 +125,13 @@ def _solve(args, model, settings):
         except NotDeterministic as exc:
             raise BadPlanInput(str(exc), "use --solver pgi for stochastic tasks") from None
         return exact_graph(result, model), result.value, None, 1, True, []
-    if args.solver == "random":
+    if args.solver in BASELINES:
         from ipu.runtime.graph import PolicyGraph
         import numpy as np
         empty = PolicyGraph(np.zeros((1, 1), np.int32), np.zeros((1, 1, model.n_obs), np.int32),
                             np.zeros((1, 1)), np.zeros((1, 1)))
-        return empty, float("nan"), None, 0, True, ["the random baseline has no graph; "
-                                                    "ipu simulate runs it"]
+        return empty, float("nan"), None, 0, True, [f"the {args.solver} baseline has no "
+                                                    "graph; ipu simulate runs it"]
     result = plan_pgi(model, settings, _progress(args))
     notes = []
     if result.fell_back:
@@ -152,7 +154,7 @@ def _document(args, model, task, settings, graph, value, cvalue, iterations, con
     from ipu.runtime.knowledge import knowledge_json
     from ipu.runtime.policy_file import policy_document
     stats = {}
-    if args.solver != "random":
+    if args.solver not in BASELINES:
         stats = node_statistics(model, graph, model.sample_initial(settings.particles,
                                                                     settings.seed),
                                 settings.seed)
@@ -216,7 +218,7 @@ def add_simulate(sub) -> None:
 
 
 def run_simulate(args) -> int:
-    from ipu.runtime.baselines import simulate_random
+    from ipu.runtime.baselines import simulate_greedy, simulate_random
     from ipu.runtime.simulate import simulate_graph
     if args.episodes < 1:
         return _bad(f"--episodes must be at least 1, not {args.episodes}", "e.g. --episodes 1000")
@@ -224,6 +226,9 @@ def run_simulate(args) -> int:
     if doc["solver"]["name"] == "random":
         stats = simulate_random(model, args.episodes, args.seed,
                                 max_steps=model.horizon or 100_000)
+    elif doc["solver"]["name"] == "greedy":
+        stats = simulate_greedy(model, args.episodes, args.seed,
+                                particles=int(doc["solver"]["settings"]["particles"]))
     else:
         stats = simulate_graph(model, graph, args.episodes, args.seed)
     out = stats.as_dict()

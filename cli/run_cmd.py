@@ -45,6 +45,9 @@ def run_run(args) -> int:
     from ipu.runtime.policy_file import atomic_write_bytes
     from ipu.runtime.tracking import ImpossibleHistory
     doc, graph, model = load_policy_model(args.policy, args.task)
+    if doc["solver"]["name"] in ("random", "greedy"):
+        return _bad(f"{args.policy}: the {doc['solver']['name']} baseline has no graph to "
+                    "run", "ipu simulate runs baselines; plan with --solver pgi to run")
     try:
         user = _user(args.user, args.seed)
         state = _true_state(model, args.hidden, args.seed)

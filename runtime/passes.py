@@ -324,6 +324,26 @@ def filter_step(states, weights, a, o, seed, depth, n_u):
     return after, w, fault
 
 
+@njit(cache=True)
+def expected_rewards(states, weights, n_actions, is_oracle, seed, depth, n_u):
+    """Per action, the belief's expected immediate reward; -inf for questions and for
+    actions not legal in every particle (the greedy baseline's choice)."""
+    n, D = states.shape
+    out = np.full(n_actions, -np.inf)
+    after = np.empty(D, np.int32)
+    u = np.empty(max(n_u, 1))
+    for a in range(n_actions):
+        if is_oracle[a] or not _legal_all(states, a):
+            continue
+        total = 0.0
+        for j in range(n):
+            _draw(u, seed, j, depth)
+            _, r, _ = step(states[j], a, after, u)
+            total += weights[j] * r
+        out[a] = total
+    return out
+
+
 # ---------------------------------------------------------------- episodes
 
 STUCK = -100          # the policy chose an action that is illegal in the true state

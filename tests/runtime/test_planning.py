@@ -91,3 +91,15 @@ def test_impossible_colour_constraint_falls_back_to_reward(box_model):
     stats = simulate_graph(model, plan.graph, episodes=500, seed=9)
     assert plan.fell_back
     assert stats.success_rate > 0.9 and not math.isnan(plan.value)
+
+
+def test_greedy_one_step_sits_between_random_and_planning(box_model):
+    from ipu.runtime.baselines import simulate_greedy, simulate_random
+    model = box_model(boxes=3)
+    greedy = simulate_greedy(model, 300, seed=2)
+    random = simulate_random(model, 300, seed=2, max_steps=model.horizon)
+    optimum = ExactSolver(model).solve().value
+    assert greedy.success_rate == 1.0
+    assert random.mean_discounted_reward + random.ci95_discounted_reward \
+        < greedy.mean_discounted_reward - greedy.ci95_discounted_reward
+    assert greedy.mean_discounted_reward < optimum
