@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 from .commands import add_task_options, compile_checked, load_checked
+from .progress import planning_progress
 from .report import EXIT_BAD_INPUT, EXIT_OK, print_warnings
 
 SOLVERS = ("pgi", "cpgi", "exact", "random", "greedy")
@@ -52,17 +53,6 @@ def add_plan(sub) -> None:
     p.set_defaults(run=run_plan)
 
 
-def _progress(args):
-    if args.quiet or args.json or not sys.stderr.isatty():
-        return None
-
-    def show(it, value, cvalue, elapsed):
-        sys.stderr.write(f"\riteration {it:3d}  value {value:10.4f}  constraint "
-                         f"{cvalue:6.3f}  elapsed {elapsed:7.1f} s")
-        sys.stderr.flush()
-    return show
-
-
 def _settings(args):
     from ipu.runtime.pgi import PGISettings
     periodic = {"auto": None, "yes": True, "no": False}[args.periodic]
@@ -91,12 +81,12 @@ def run_plan(args) -> int:
         numba.set_num_threads(max(1, min(args.threads, numba.config.NUMBA_NUM_THREADS)))
     start = time.perf_counter()
     try:
-        graph, value, cvalue, iterations, converged, notes = _solve(args, model, settings)
+        with planning_progress(args, settings.iterations) as progress:
+            graph, value, cvalue, iterations, converged, notes = _solve(args, model,
+                                                                        settings, progress)
     except BadPlanInput as exc:
         return _bad(*exc.args)
     plan_s = time.perf_counter() - start
-    if _progress(args):
-        sys.stderr.write("\n")
     doc = _document(args, model, task, settings, graph, value, cvalue, iterations,
                     converged, notes, knowledge)
     from ipu.runtime.policy_file import write_policy
@@ -116,7 +106,7 @@ def run_plan(args) -> int:
     return EXIT_OK
 
 
-def _solve(args, model, settings):
+def _solve(args, model, settings, progress=None):
     from ipu.runtime.exact import ExactSolver, NotDeterministic, exact_graph
     from ipu.runtime.pgi import plan_pgi
     if args.solver == "exact":
@@ -132,7 +122,7 @@ def _solve(args, model, settings):
                             np.zeros((1, 1)), np.zeros((1, 1)))
         return empty, float("nan"), None, 0, True, [f"the {args.solver} baseline has no "
                                                     "graph; ipu simulate runs it"]
-    result = plan_pgi(model, settings, _progress(args))
+    result = plan_pgi(model, settings, progress)
     notes = []
     if result.fell_back:
         notes.append("no policy found that meets every constraint; planned by reward "
