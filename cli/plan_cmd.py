@@ -42,8 +42,13 @@ def add_plan(sub) -> None:
     p.add_argument("--periodic", choices=("auto", "yes", "no"), default="auto",
                    help="a periodic (infinite-horizon) graph; auto: when the task has "
                    "neither goal nor horizon")
+    p.add_argument("--evaluation", choices=("auto", "rollout", "exact"), default="auto",
+                   help="node values by particle rollouts, or exactly over the task's "
+                   "flat model (small stochastic tasks); auto: exact for a stochastic "
+                   "task with at most 2,000 states planned for reward")
     p.add_argument("--threads", type=int, default=None, metavar="T",
-                   help="numba threads (the passes are serial today; kept for scripts)")
+                   help="threads for the rollouts of stochastic tasks (default: all "
+                   "cores); results do not depend on it")
     p.add_argument("--knowledge", metavar="FILE",
                    help="start from what earlier trials learnt (written by ipu run "
                    "--knowledge FILE); a missing file is no knowledge yet")
@@ -59,7 +64,7 @@ def _settings(args):
     objective = "reward" if args.solver == "pgi" else args.objective
     return PGISettings(length=args.length, width=args.width, particles=args.particles,
                        iterations=args.iterations, seed=args.seed, periodic=periodic,
-                       objective=objective)
+                       objective=objective, evaluation=args.evaluation)
 
 
 def run_plan(args) -> int:
@@ -74,8 +79,7 @@ def run_plan(args) -> int:
         settings = _settings(args)
         settings.validate()
     except SettingsError as exc:
-        print(f"ipu: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return _bad(str(exc), exc.hint or "see ipu plan --help")
     if args.threads:
         import numba
         numba.set_num_threads(max(1, min(args.threads, numba.config.NUMBA_NUM_THREADS)))
@@ -86,6 +90,8 @@ def run_plan(args) -> int:
                                                                         settings, progress)
     except BadPlanInput as exc:
         return _bad(*exc.args)
+    except SettingsError as exc:
+        return _bad(str(exc), exc.hint or "see ipu plan --help")
     plan_s = time.perf_counter() - start
     doc = _document(args, model, task, settings, graph, value, cvalue, iterations,
                     converged, notes, knowledge)

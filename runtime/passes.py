@@ -11,7 +11,7 @@ the constraint value discounted so that finishing early wins); 2 the thesis' rul
 """
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from ipu.runtime.rng import uniform
 
@@ -162,8 +162,9 @@ def improve_node(states, weight, layer, q, action, nxt,
                  objective, memo):
     """Best action and best next node per observation for one node's particles.
 
-    Returns (changed, value, cvalue, runner-up action or -1). The incumbent is evaluated with the same random
-    numbers as every candidate, and kept unless a candidate is strictly better.
+    Returns (changed, value, cvalue, runner-up action or -1). The incumbent is
+    evaluated with the same random numbers as every candidate, and kept unless a
+    candidate is strictly better.
     """
     N, M = action.shape
     n, D = states.shape
@@ -186,27 +187,19 @@ def improve_node(states, weight, layer, q, action, nxt,
                 continue
             if not _legal_all(states, a):
                 continue
-            for j in range(n):
-                _draw(u, seed, j, layer)
-                obs, r, status = step(states[j], a, out, u)
-                imm[j] = r
-                obs_k[j] = obs
-                ok = constraint(out, layer + 1)
-                run_k[j] = status == RUNNING and succ >= 0
-                if status != RUNNING:
-                    done = status == GOAL or not has_goal
-                    imm_c[j] = gamma if ok and done else 0.0
-                elif succ < 0:
-                    imm_c[j] = 0.0 if has_goal or not ok else gamma
-                else:
-                    imm_c[j] = 1.0 if ok else 0.0
-                if run_k[j]:
-                    for q2 in range(M):
-                        v, c = evaluate(action, nxt, succ, q2, out,
-                                        seed, j, layer + 1, gamma, periodic, max_steps, n_u,
-                                        has_goal, memo)
-                        val_k[j, q2] = v
-                        con_k[j, q2] = c * gamma * imm_c[j]
+            if n_u > 0 or periodic:
+                _futures_parallel(states, a, layer, succ, action, nxt, gamma, periodic,
+                                  max_steps, seed, n_u, has_goal,
+                                  imm, obs_k, run_k, imm_c, val_k, con_k)
+            else:
+                for j in range(n):
+                    if _first_step(states, j, a, layer, succ, gamma, has_goal, seed, out, u,
+                                   imm, obs_k, run_k, imm_c):
+                        for q2 in range(M):
+                            v, c = evaluate(action, nxt, succ, q2, out, seed, j, layer + 1,
+                                            gamma, periodic, max_steps, n_u, has_goal, memo)
+                            val_k[j, q2] = v
+                            con_k[j, q2] = c * gamma * imm_c[j]
             edges, v_sum, c_sum = _choose_edges(weight, obs_k, run_k, val_k,
                                                 con_k, imm, imm_c, nxt[layer, q], n_obs,
                                                 gamma, objective)
@@ -225,6 +218,48 @@ def improve_node(states, weight, layer, q, action, nxt,
     action[layer, q] = best_a
     nxt[layer, q] = best_edges
     return changed, best_v, best_c, second_a
+
+
+@njit(cache=True)
+def _first_step(states, j, a, layer, succ, gamma, has_goal, seed, out, u,
+                imm, obs_k, run_k, imm_c):
+    """Particle j under action a: its reward, observation, whether it goes on to the
+    next layer, and its constraint factor so far. True when it goes on (``out`` then
+    holds its next state)."""
+    _draw(u, seed, j, layer)
+    obs, r, status = step(states[j], a, out, u)
+    imm[j] = r
+    obs_k[j] = obs
+    ok = constraint(out, layer + 1)
+    run_k[j] = status == RUNNING and succ >= 0
+    if status != RUNNING:
+        done = status == GOAL or not has_goal
+        imm_c[j] = gamma if ok and done else 0.0
+    elif succ < 0:
+        imm_c[j] = 0.0 if has_goal or not ok else gamma
+    else:
+        imm_c[j] = 1.0 if ok else 0.0
+    return run_k[j]
+
+
+@njit(cache=True, parallel=True)
+def _futures_parallel(states, a, layer, succ, action, nxt, gamma, periodic, max_steps,
+                      seed, n_u, has_goal, imm, obs_k, run_k, imm_c, val_k, con_k):
+    """The particle loop of ``improve_node`` on all cores, for models without the memo
+    (stochastic or periodic): every particle's random numbers are its own, so the
+    result does not depend on the thread schedule."""
+    n, D = states.shape
+    M = action.shape[1]
+    for j in prange(n):
+        out = np.empty(D, np.int32)
+        u = np.empty(max(n_u, 1))
+        if _first_step(states, j, a, layer, succ, gamma, has_goal, seed, out, u,
+                       imm, obs_k, run_k, imm_c):
+            for q2 in range(M):
+                v, c = rollout(action, nxt, succ, q2, out, seed, j, layer + 1,
+                               gamma, periodic, max_steps, n_u, has_goal)
+                val_k[j, q2] = v
+                con_k[j, q2] = c * gamma * imm_c[j]
 
 
 @njit(cache=True)

@@ -24,8 +24,16 @@ OBJECTIVES = {"reward": passes.REWARD, "constraint": passes.LEXICOGRAPHIC,
               "thesis": passes.THESIS}
 
 
+EVALUATIONS = ("auto", "rollout", "exact")
+AUTO_FLAT_STATES = 2_000             # auto: exact evaluation up to this many flat states
+
+
 class SettingsError(ValueError):
     """Impossible solver settings (the CLI reports them as bad input)."""
+
+    def __init__(self, message: str, hint: str | None = None):
+        super().__init__(message)
+        self.hint = hint
 
 
 @dataclass
@@ -42,6 +50,7 @@ class PGISettings:
     objective: str = "reward"        # reward | constraint | thesis
     fallback_after: int = 3          # constraint objective: iterations with no feasible root
     exact_prior: bool = True         # deterministic task, small prior: plan on all of it
+    evaluation: str = "auto"         # rollout | exact (flat model) | auto (see plan_pgi)
 
     def validate(self) -> None:
         for name in ("length", "width", "particles", "iterations"):
@@ -50,6 +59,12 @@ class PGISettings:
         if self.objective not in OBJECTIVES:
             raise SettingsError(f"unknown objective '{self.objective}'; use "
                                 + ", ".join(OBJECTIVES))
+        if self.evaluation not in EVALUATIONS:
+            raise SettingsError(f"unknown evaluation '{self.evaluation}'; use "
+                                + ", ".join(EVALUATIONS))
+        if self.evaluation == "exact" and self.objective != "reward":
+            raise SettingsError("exact (flat-model) evaluation plans for reward only",
+                                "use --evaluation rollout with constraints")
 
 
 @dataclass
@@ -67,8 +82,17 @@ class PlanResult:
 def plan_pgi(model, settings: PGISettings, progress=None, initial=None) -> PlanResult:
     """Improve a policy graph for ``model``; ``progress(it, value, cvalue, elapsed)``.
     ``initial``: (states, weights) to plan from instead of the task's initial belief
-    (replanning from a tracked belief)."""
+    (replanning from a tracked belief).
+
+    Node values come from particle rollouts through the graph (memoised, hence exact,
+    for deterministic tasks), or, with ``evaluation="exact"``, from alpha vectors over
+    the task's flat model (runtime/flat_pgi.py). ``auto`` takes the flat model for a
+    stochastic task planned for reward from its initial belief when it has at most
+    AUTO_FLAT_STATES states."""
     settings.validate()
+    flat = _flat_model(model, settings) if initial is None else None
+    if flat is not None:
+        return _plan_flat(model, flat, settings, progress)
     start = time.perf_counter()
     periodic = _periodic(model, settings)
     gamma = float(model.discount)
@@ -116,6 +140,34 @@ def plan_pgi(model, settings: PGISettings, progress=None, initial=None) -> PlanR
     measure_reach(model, best, S0, W0, settings.seed, periods)
     return PlanResult(best, value, cvalue, len(history), converged,
                       time.perf_counter() - start, history, fell_back)
+
+
+def _flat_model(model, settings):
+    """The flat model to plan on with exact evaluation, or None for rollouts."""
+    from ipu.compiler.errors import CheckError
+    from ipu.compiler.export import enumerate_model
+    if settings.evaluation == "rollout":
+        return None
+    if settings.evaluation == "auto" and (model.n_uniforms == 0 or
+                                          settings.objective != "reward"):
+        return None
+    limit = AUTO_FLAT_STATES if settings.evaluation == "auto" else 50_000
+    try:
+        return enumerate_model(model.task, limit)
+    except CheckError as exc:
+        if settings.evaluation == "auto":
+            return None
+        raise SettingsError(f"exact evaluation needs the flat model: {exc.message}",
+                            "use --evaluation rollout") from None
+
+
+def _plan_flat(model, flat, settings, progress) -> PlanResult:
+    from .flat_pgi import plan_flat_pgi, to_model_graph
+    plan = plan_flat_pgi(flat, settings.length, settings.width, settings.iterations,
+                         settings.seed, _periodic(model, settings), settings.epsilon,
+                         settings.patience, progress)
+    return PlanResult(to_model_graph(plan, flat, model), plan.value, 0.0, plan.iterations,
+                      plan.converged, plan.plan_s, plan.history)
 
 
 def measure_reach(model, graph: PolicyGraph, S0, W0, seed: int, periods: int = 0) -> None:
@@ -341,7 +393,8 @@ def _backward(model, p, graph, fwd, periodic, max_steps, gamma, seed, has_goal, 
         total = float(W.sum())
         did, v, c, second = p.improve_node(
             S, W, layer, q,
-            graph.action, graph.next, gamma, periodic, max_steps, seed, model.n_uniforms,
+            graph.action, graph.next, gamma, periodic, max_steps, node_stream(seed, layer, q),
+            model.n_uniforms,
             model.n_obs, model.n_actions, has_goal, objective, memo)
         graph.value[layer, q] = v / total if total > 0 else 0.0
         runner_up[(layer, q)] = int(second)
@@ -360,6 +413,15 @@ def _backward(model, p, graph, fwd, periodic, max_steps, gamma, seed, has_goal, 
             if (layer, q) in beliefs:
                 improve(layer, q)
     return changed, root_v, root_c
+
+
+def node_stream(seed: int, layer: int, q: int) -> int:
+    """The random stream a node is improved with: shared by all its candidates (common
+    random numbers), but its own. Were it shared by the nodes too, particle j would meet
+    the same noise in a node and in the successors that were fitted to that noise, and
+    the graph would learn the random numbers instead of the task (in Tiger: where the
+    tiger goes after a door opens)."""
+    return (seed * 1_000_003 + layer * 7_919 + q * 104_729 + 1) % (1 << 62)
 
 
 def node_belief(S, W, deterministic: bool, cap: int, rng):
