@@ -5,7 +5,9 @@
 For each n: compile (reported apart), PGI with N = M = 15, B = 1000, up to 30
 iterations, seed 0, timed warm (a first plan compiles the planner passes; the figure
 is the median of the following runs), then 1000 simulated episodes; where asked, the
-exact optimum for comparison. Prints a markdown table.
+exact optimum for comparison. Up to 10 boxes the prior has at most 1000 states, so
+PGI plans on all of them and its value is the graph's exact expected reward; the gap
+compares that value with the optimum. Prints a markdown table.
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ def main() -> None:
     ap.add_argument("--runs", type=int, default=3)
     args = ap.parse_args()
     print("| n | compile s | plan s (median) | iterations | PGI value | simulated (95% CI) "
-          "| mean actions | exact optimum | gap |")
+          "| mean actions | exact optimum | gap of the value |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for n in args.boxes:
         model = model_for(n)
@@ -49,15 +51,11 @@ def main() -> None:
             times.append(time.perf_counter() - start)
         stats = simulate_graph(model, result.graph, 1000, 1)
         exact = ExactSolver(model).solve().value if n in args.exact else None
-        gap = f"{100 * (exact - stats.mean_discounted_reward) / exact:.2f}%" if exact else "—"
+        gap = f"{100 * (exact - result.value) / exact:.2f}%" if exact else "—"
         print(f"| {n} | {model.compile_s:.2f} | {statistics.median(times):.2f} | "
               f"{result.iterations} | {result.value:.3f} | {stats.mean_discounted_reward:.3f} "
               f"± {stats.ci95_discounted_reward:.3f} | {stats.mean_actions:.3f} | "
-              f"{exact:.4f} | {gap} |" if exact else
-              f"| {n} | {model.compile_s:.2f} | {statistics.median(times):.2f} | "
-              f"{result.iterations} | {result.value:.3f} | {stats.mean_discounted_reward:.3f} "
-              f"± {stats.ci95_discounted_reward:.3f} | {stats.mean_actions:.3f} | — | — |",
-              flush=True)
+              f"{f'{exact:.4f}' if exact else '—'} | {gap} |", flush=True)
 
 
 if __name__ == "__main__":

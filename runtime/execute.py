@@ -70,7 +70,7 @@ class TerminalUser:
 
     def answer(self, model, action: int, world_obs: int) -> int:
         options = answers_of(model, action)
-        self.say(f"The robot asks: {model.describe_action(action)}")
+        self.say(f"The robot asks: {question_text(model, action)}")
         for i, o in enumerate(options, 1):
             self.say(f"  {i}. {model.describe_obs(o)}")
         while True:
@@ -78,6 +78,20 @@ class TerminalUser:
             if text.isdigit() and 1 <= int(text) <= len(options):
                 return options[int(text) - 1]
             self.say(f"please type a number from 1 to {len(options)}")
+
+
+def question_text(model, action: int) -> str:
+    """'what is the coin of unknown_1?' for an oracle on an argument's property, else
+    the action's name."""
+    ground = model.task.ground_actions[int(action)]
+    schema = model.task.actions[ground.schema]
+    target = schema.oracle.target if schema.oracle else None
+    names = [v.name for v, _ in schema.params]
+    var = getattr(getattr(target, "obj", None), "name", None)
+    if var in names:
+        index = ground.args[names.index(var)]
+        return f"what is the {target.prop} of {model.task.objects[index].name}?"
+    return model.describe_action(action)
 
 
 def answers_of(model, action: int) -> list[int]:

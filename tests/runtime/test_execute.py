@@ -132,3 +132,15 @@ def test_listening_moves_the_tiger_belief_by_bayes_rule(cache_dir):
     belief.update(listen, left)                       # 0.85^2 / (0.85^2 + 0.15^2)
     assert belief.marginals()["tiger.door"].get(0, 0.0) == pytest.approx(0.9698, abs=0.02)
     assert belief.states.shape[0] == 4000 and np.isclose(belief.weights.sum(), 1.0)
+
+
+def test_a_person_at_the_terminal_picks_an_answer_by_number(box_model):
+    from ipu.runtime.execute import TerminalUser, answers_of
+    model = box_model(boxes=3, questions=2)
+    ask = model.action_names.index("ask(unknown_1)")
+    replies, said = iter(["x", "9", "2"]), []
+    user = TerminalUser(ask=lambda prompt: next(replies), say=said.append)
+    answer = user.answer(model, ask, world_obs=answers_of(model, ask)[0])
+    assert model.obs_names[answer] == "answer coin=1"
+    assert said[0] == "The robot asks: what is the coin of unknown_1?"
+    assert sum("please type a number" in line for line in said) == 2
