@@ -133,6 +133,8 @@ def _solve(args, model, settings, progress=None):
     if result.fell_back:
         notes.append("no policy found that meets every constraint; planned by reward "
                      "instead (the thesis' fallback)")
+    if result.evaluation == "exact":
+        notes.append("node values computed exactly over the task's flat model")
     cvalue = result.constraint_value if args.solver == "cpgi" else None
     return result.graph, result.value, cvalue, result.iterations, result.converged, notes
 

@@ -77,6 +77,7 @@ class PlanResult:
     plan_s: float
     history: list = field(default_factory=list)      # (iteration, value, cvalue, changed)
     fell_back: bool = False                          # constraints unsatisfiable: reward used
+    evaluation: str = "rollout"                      # how node values were computed
 
 
 def plan_pgi(model, settings: PGISettings, progress=None, initial=None) -> PlanResult:
@@ -90,6 +91,7 @@ def plan_pgi(model, settings: PGISettings, progress=None, initial=None) -> PlanR
     stochastic task planned for reward from its initial belief when it has at most
     AUTO_FLAT_STATES states."""
     settings.validate()
+    _require_a_legal_action(model, settings, initial)
     flat = _flat_model(model, settings) if initial is None else None
     if flat is not None:
         return _plan_flat(model, flat, settings, progress)
@@ -142,6 +144,16 @@ def plan_pgi(model, settings: PGISettings, progress=None, initial=None) -> PlanR
                       time.perf_counter() - start, history, fell_back)
 
 
+def _require_a_legal_action(model, settings, initial) -> None:
+    p = planner_for(model)
+    S = model.sample_initial(min(settings.particles, 100), settings.seed) \
+        if initial is None else np.ascontiguousarray(initial[0], np.int32)
+    if not any(p._legal_all(S, a) for a in range(model.n_actions)):
+        raise SettingsError("no action is legal in the initial state, so there is nothing "
+                            "to plan", "check the actions' `when:` conditions against the "
+                            "objects' initial values")
+
+
 def _flat_model(model, settings):
     """The flat model to plan on with exact evaluation, or None for rollouts."""
     from ipu.compiler.errors import CheckError
@@ -167,7 +179,7 @@ def _plan_flat(model, flat, settings, progress) -> PlanResult:
                          settings.seed, _periodic(model, settings), settings.epsilon,
                          settings.patience, progress)
     return PlanResult(to_model_graph(plan, flat, model), plan.value, 0.0, plan.iterations,
-                      plan.converged, plan.plan_s, plan.history)
+                      plan.converged, plan.plan_s, plan.history, evaluation="exact")
 
 
 def measure_reach(model, graph: PolicyGraph, S0, W0, seed: int, periods: int = 0) -> None:

@@ -109,3 +109,11 @@ def test_plan_refuses_a_damaged_knowledge_file(tmp_path, capsys):
                  "-o", str(out)]) == 2
     assert "not a readable knowledge file" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_plan_refuses_a_task_with_no_legal_first_action(tmp_path, capsys):
+    out = tmp_path / "p.json"
+    assert main(["plan", "tests/runtime/tasks/stuck.yaml", "--quiet", "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "no action is legal in the initial state" in err and "hint:" in err
+    assert not out.exists()
