@@ -13,13 +13,15 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install -q -e '.[test]'
 	touch $(STAMP)
 
-# The reference task end to end: check, plan, simulate, draw (outputs in demo-out/).
+# The reference task end to end: check, plan, simulate, draw, run one trial that keeps
+# what it learnt (outputs in demo-out/).
 demo: $(STAMP)
 	mkdir -p demo-out
 	$(BIN)/ipu check tasks/box_stacking.yaml -p boxes=6
 	$(BIN)/ipu plan tasks/box_stacking.yaml -p boxes=6 -o demo-out/policy.json
 	$(BIN)/ipu simulate demo-out/policy.json --episodes 1000
 	$(BIN)/ipu graph demo-out/policy.json -o demo-out/policy.dot
+	$(BIN)/ipu run demo-out/policy.json --seed 1 --log demo-out/run.jsonl --knowledge demo-out/knowledge.json
 
 test: $(STAMP)
 	$(BIN)/python -m pytest

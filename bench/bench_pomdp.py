@@ -26,7 +26,7 @@ CASES = {
     "rs44": ("RockSample(4,4)", "tasks/rock_sample.yaml", {}, 18.0,
              PGISettings(length=20, width=15, iterations=50), None),
     "rs78": ("RockSample(7,8)", "tasks/rock_sample.yaml", {"n": "7", "k": "8"}, 21.3,
-             PGISettings(length=30, width=15, particles=500, iterations=20), None),
+             PGISettings(length=30, width=15, particles=500, iterations=30), None),
 }
 
 

@@ -8,8 +8,7 @@ import sys
 from ipu import __version__
 from ipu.dsl.errors import TaskError, TaskErrors
 
-from ipu.runtime.knowledge import KnowledgeError
-from ipu.runtime.policy_file import PolicyFileError
+from ipu.runtime.policy_file import InputFileError
 
 from . import commands, compile_cmd, export_cmd, plan_cmd, run_cmd
 from .report import EXIT_BAD_INPUT, EXIT_OK, print_errors, report_bug
@@ -61,7 +60,7 @@ def main(argv=None) -> int:
     except (TaskError, TaskErrors) as exc:
         print_errors(exc)
         return EXIT_BAD_INPUT
-    except (PolicyFileError, KnowledgeError) as exc:
+    except InputFileError as exc:
         print(f"ipu: error: {exc.message}", file=sys.stderr)
         if exc.hint:
             print(f"  hint: {exc.hint}", file=sys.stderr)

@@ -41,7 +41,7 @@ def add_run(sub) -> None:
 def run_run(args) -> int:
     from ipu.runtime.execute import ModelWorld, execute
     from ipu.runtime.knowledge import read_knowledge, static_hidden_slots, write_knowledge
-    from ipu.runtime.pgi import PGISettings
+    from ipu.runtime.pgi import PGISettings, SettingsError
     from ipu.runtime.policy_file import atomic_write_bytes
     from ipu.runtime.tracking import ImpossibleHistory
     doc, graph, model = load_policy_model(args.policy, args.task)
@@ -63,6 +63,8 @@ def run_run(args) -> int:
         return _bad(str(exc), "the answers contradict each other or the task's model")
     except NoAnswer as exc:
         return _bad(*exc.args)
+    except SettingsError as exc:                   # replanning found no legal action
+        return _bad(f"replanning during the trial: {exc}", exc.hint or "")
     if args.log:
         lines = "".join(json.dumps(step, sort_keys=True) + "\n" for step in trial.steps)
         atomic_write_bytes(Path(args.log), lines.encode("utf-8"))

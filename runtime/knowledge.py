@@ -13,16 +13,14 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from .policy_file import atomic_write_bytes
+from .policy_file import InputFileError, atomic_write_bytes
 
 FORMAT = "ipu-knowledge"
 VERSION = 1
 
 
-class KnowledgeError(ValueError):
-    def __init__(self, message: str, hint: str | None = None):
-        super().__init__(message)
-        self.message, self.hint = message, hint
+class KnowledgeError(InputFileError):
+    """A knowledge file that cannot be used (damaged, another task's, unknown names)."""
 
 
 def static_hidden_slots(model) -> list[int]:

@@ -19,12 +19,16 @@ FORMAT = "ipu-policy"
 VERSION = 1
 
 
-class PolicyFileError(ValueError):
-    """A policy file that cannot be used (corrupt, other format, other task)."""
+class InputFileError(ValueError):
+    """A file ipu wrote earlier that cannot be used now: a message and a hint."""
 
     def __init__(self, message: str, hint: str | None = None):
         super().__init__(message)
         self.message, self.hint = message, hint
+
+
+class PolicyFileError(InputFileError):
+    """A policy file that cannot be used (corrupt, other format, other task)."""
 
 
 def policy_document(model, graph: PolicyGraph, *, task_path: str, params: dict,
