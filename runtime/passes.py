@@ -392,12 +392,31 @@ def _episode_records(E):
 
 
 @njit(cache=True)
+def _episode_step(e, k, s, a, out, u, seed, gamma, g, records, is_oracle):
+    """Action a at step k of episode e: the records take its reward, the action, the
+    question and the constraint; returns (observation, status, discount after it)."""
+    disc, steps, final, kept, asked = records
+    _draw(u, seed, e, k)
+    obs, r, status = step(s, a, out, u)
+    disc[e] += g * r
+    steps[e] += 1
+    asked[e] += is_oracle[a]
+    s[:] = out
+    if not constraint(s, k + 1):
+        kept[e] = False
+    if status != RUNNING:
+        final[e] = status
+    return obs, status, g * gamma
+
+
+@njit(cache=True)
 def episodes(S0, action, nxt, periodic, gamma, seed, n_u, is_oracle, max_steps):
     """Follow the graph from each initial state: discounted reward, actions, final
     status, whether every constraint held, questions asked."""
     E, D = S0.shape
     N = action.shape[0]
-    disc, steps, final, kept, asked = _episode_records(E)
+    records = _episode_records(E)
+    final = records[2]
     out = np.empty(D, np.int32)
     u = np.empty(max(n_u, 1))
     for e in range(E):
@@ -408,17 +427,9 @@ def episodes(S0, action, nxt, periodic, gamma, seed, n_u, is_oracle, max_steps):
             if not legal(s, a):
                 final[e] = STUCK
                 break
-            _draw(u, seed, e, k)
-            obs, r, status = step(s, a, out, u)
-            disc[e] += g * r
-            g *= gamma
-            steps[e] += 1
-            asked[e] += is_oracle[a]
-            s[:] = out
-            if not constraint(s, k + 1):
-                kept[e] = False
+            obs, status, g = _episode_step(e, k, s, a, out, u, seed, gamma, g, records,
+                                           is_oracle)
             if status != RUNNING:
-                final[e] = status
                 break
             layer += 1
             if layer == N:
@@ -426,7 +437,7 @@ def episodes(S0, action, nxt, periodic, gamma, seed, n_u, is_oracle, max_steps):
                     break
                 layer = 0
             q = nxt[layer - 1 if layer > 0 else N - 1, q, obs]
-    return disc, steps, final, kept, asked
+    return records
 
 
 @njit(cache=True)
@@ -434,7 +445,8 @@ def random_episodes(S0, n_actions, is_oracle, gamma, seed, n_u, max_steps):
     """Uniform over the legal actions that are not questions, with no memory (thesis
     §4.3.1.2); runs until a terminal state or max_steps."""
     E, D = S0.shape
-    disc, steps, final, kept, asked = _episode_records(E)
+    records = _episode_records(E)
+    final = records[2]
     out = np.empty(D, np.int32)
     u = np.empty(max(n_u, 1))
     options = np.empty(n_actions, np.int64)
@@ -451,15 +463,8 @@ def random_episodes(S0, n_actions, is_oracle, gamma, seed, n_u, max_steps):
                 final[e] = STUCK
                 break
             a = options[min(int(uniform(seed, e, k, 1_000_003) * n), n - 1)]
-            _draw(u, seed, e, k)
-            obs, r, status = step(s, a, out, u)
-            disc[e] += g * r
-            g *= gamma
-            steps[e] += 1
-            s[:] = out
-            if not constraint(s, k + 1):
-                kept[e] = False
+            obs, status, g = _episode_step(e, k, s, a, out, u, seed, gamma, g, records,
+                                           is_oracle)
             if status != RUNNING:
-                final[e] = status
                 break
-    return disc, steps, final, kept, asked
+    return records
