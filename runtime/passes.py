@@ -122,26 +122,6 @@ def state_key(layer, q, s):
 
 
 @njit(cache=True)
-def evaluate(action, nxt, layer, q, s, seed, particle, depth,
-             gamma, periodic, max_steps, n_u, has_goal, memo):
-    """``rollout``, remembered per (layer, node, state) when the model is deterministic
-    (``n_u == 0``): the future from a node then depends on the state alone. Within one
-    backward pass the layers after the one being improved do not change, so the memo is
-    valid until the pass ends (the caller empties it)."""
-    if n_u > 0 or periodic:
-        return rollout(action, nxt, layer, q, s, seed, particle,
-                       depth, gamma, periodic, max_steps, n_u, has_goal)
-    key = state_key(layer, q, s)
-    if key in memo:
-        hit = memo[key]
-        return hit[0], hit[1]
-    v, c = rollout(action, nxt, layer, q, s, seed, particle, depth, gamma, periodic,
-                   max_steps, n_u, has_goal)
-    memo[key] = (v, c)
-    return v, c
-
-
-@njit(cache=True)
 def _better(c1, v1, c2, v2, objective, use_c):
     """Is (c1, v1) a better choice than (c2, v2) under the objective?"""
     eps = 1e-12
@@ -181,6 +161,7 @@ def improve_node(states, weight, layer, q, action, nxt,
     con_k = np.empty((n, M))
     imm = np.empty(n)
     imm_c = np.empty(n)
+    outs = np.empty((n, D), np.int32)
     for pass_ in range(2):               # 0: the incumbent, 1: every other candidate
         for a in range(n_actions):
             if (pass_ == 0) != (a == inc_a):
@@ -193,13 +174,10 @@ def improve_node(states, weight, layer, q, action, nxt,
                                   imm, obs_k, run_k, imm_c, val_k, con_k)
             else:
                 for j in range(n):
-                    if _first_step(states, j, a, layer, succ, gamma, has_goal, seed, out, u,
-                                   imm, obs_k, run_k, imm_c):
-                        for q2 in range(M):
-                            v, c = evaluate(action, nxt, succ, q2, out, seed, j, layer + 1,
-                                            gamma, periodic, max_steps, n_u, has_goal, memo)
-                            val_k[j, q2] = v
-                            con_k[j, q2] = c * gamma * imm_c[j]
+                    _first_step(states, j, a, layer, succ, gamma, has_goal, seed, outs[j], u,
+                                imm, obs_k, run_k, imm_c)
+                _futures_memo(outs, run_k, imm_c, action, nxt, succ, layer, gamma,
+                              max_steps, has_goal, memo, val_k, con_k)
             edges, v_sum, c_sum = _choose_edges(weight, obs_k, run_k, val_k,
                                                 con_k, imm, imm_c, nxt[layer, q], n_obs,
                                                 gamma, objective)
@@ -260,6 +238,35 @@ def _futures_parallel(states, a, layer, succ, action, nxt, gamma, periodic, max_
                                gamma, periodic, max_steps, n_u, has_goal)
                 val_k[j, q2] = v
                 con_k[j, q2] = c * gamma * imm_c[j]
+
+
+@njit(cache=True, parallel=True)
+def _futures_memo(outs, run_k, imm_c, action, nxt, succ, layer, gamma, max_steps,
+                  has_goal, memo, val_k, con_k):
+    """The particle loop of ``improve_node`` for deterministic models, on all cores:
+    the memo is only read in the parallel loop, and what it lacked is added after."""
+    n = outs.shape[0]
+    M = action.shape[1]
+    missing = np.zeros((n, M), np.bool_)
+    raw_c = np.zeros((n, M))
+    for j in prange(n):
+        if not run_k[j]:
+            continue
+        for q2 in range(M):
+            key = state_key(succ, q2, outs[j])
+            if key in memo:
+                v, c = memo[key]
+            else:
+                v, c = rollout(action, nxt, succ, q2, outs[j], 0, j, layer + 1, gamma,
+                               False, max_steps, 0, has_goal)
+                missing[j, q2] = True
+                raw_c[j, q2] = c
+            val_k[j, q2] = v
+            con_k[j, q2] = c * gamma * imm_c[j]
+    for j in range(n):
+        for q2 in range(M):
+            if missing[j, q2]:
+                memo[state_key(succ, q2, outs[j])] = (val_k[j, q2], raw_c[j, q2])
 
 
 @njit(cache=True)
