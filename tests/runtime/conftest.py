@@ -31,3 +31,26 @@ def box_model(cache_dir):
                                      cache_dir=cache_dir)
         return made[key]
     return build
+
+
+@pytest.fixture
+def assert_thread_count_free():
+    """assert_thread_count_free(model, settings): plans on one thread and on all are equal."""
+    import numba
+    import numpy as np
+
+    from ipu.runtime.pgi import plan_pgi
+
+    def check(model, settings):
+        threads = numba.get_num_threads()
+        try:
+            numba.set_num_threads(1)
+            one = plan_pgi(model, settings)
+            numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+            many = plan_pgi(model, settings)
+        finally:
+            numba.set_num_threads(threads)
+        assert one.value == many.value
+        assert np.array_equal(one.graph.action, many.graph.action)
+        assert np.array_equal(one.graph.next, many.graph.next)
+    return check

@@ -1,7 +1,6 @@
 """PGI on stochastic tasks: exact evaluation over the flat model, and rollouts that
 give the same result on any number of threads."""
 
-import numba
 import numpy as np
 import pytest
 
@@ -40,17 +39,6 @@ def test_exact_evaluation_refuses_constraints(tiger):
         plan_pgi(tiger, PGISettings(evaluation="exact", objective="constraint"))
 
 
-def test_rollouts_do_not_depend_on_the_thread_count(tiger):
-    settings = PGISettings(length=3, width=3, particles=200, iterations=4, seed=1,
-                           evaluation="rollout")
-    threads = numba.get_num_threads()
-    try:
-        numba.set_num_threads(1)
-        one = plan_pgi(tiger, settings)
-        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-        many = plan_pgi(tiger, settings)
-    finally:
-        numba.set_num_threads(threads)
-    assert one.value == many.value
-    assert np.array_equal(one.graph.action, many.graph.action)
-    assert np.array_equal(one.graph.next, many.graph.next)
+def test_rollouts_do_not_depend_on_the_thread_count(tiger, assert_thread_count_free):
+    assert_thread_count_free(tiger, PGISettings(length=3, width=3, particles=200,
+                                                iterations=4, seed=1, evaluation="rollout"))

@@ -105,18 +105,6 @@ def test_greedy_one_step_sits_between_random_and_planning(box_model):
     assert greedy.mean_discounted_reward < optimum
 
 
-def test_deterministic_planning_does_not_depend_on_the_thread_count(box_model):
-    import numba
-    import numpy as np
-    model = box_model(boxes=4)
-    threads = numba.get_num_threads()
-    try:
-        numba.set_num_threads(1)
-        one = plan_pgi(model, SMALL)
-        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-        many = plan_pgi(model, SMALL)
-    finally:
-        numba.set_num_threads(threads)
-    assert one.value == many.value
-    assert np.array_equal(one.graph.action, many.graph.action)
-    assert np.array_equal(one.graph.next, many.graph.next)
+def test_deterministic_planning_does_not_depend_on_the_thread_count(
+        box_model, assert_thread_count_free):
+    assert_thread_count_free(box_model(boxes=4), SMALL)
