@@ -111,7 +111,6 @@ def plan_pgi(model, settings: PGISettings, progress=None, initial=None) -> PlanR
     objective = OBJECTIVES[settings.objective]
     best, best_key, history, stall, infeasible, fell_back = graph.copy(), None, [], 0, 0, False
     runner_up: dict = {}                 # (layer, node) -> its second-best action
-    k = model.kernels
     p = planner_for(model)
     has_goal = bool(getattr(model, "has_goal", True))
     converged = False
