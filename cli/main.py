@@ -11,7 +11,7 @@ from ipu.dsl.errors import TaskError, TaskErrors
 from ipu.runtime.policy_file import InputFileError
 
 from . import commands, compile_cmd, export_cmd, plan_cmd, run_cmd
-from .report import EXIT_BAD_INPUT, EXIT_OK, print_errors, report_bug
+from .report import EXIT_BAD_INPUT, EXIT_OK, bad_input, print_errors, report_bug
 
 
 class UsageError(Exception):
@@ -61,10 +61,7 @@ def main(argv=None) -> int:
         print_errors(exc)
         return EXIT_BAD_INPUT
     except InputFileError as exc:
-        print(f"ipu: error: {exc.message}", file=sys.stderr)
-        if exc.hint:
-            print(f"  hint: {exc.hint}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return bad_input(exc.message, exc.hint)
     except KeyboardInterrupt:
         print("ipu: interrupted", file=sys.stderr)
         return 130

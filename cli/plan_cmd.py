@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import json
-import sys
 import time
 from pathlib import Path
 
 from .commands import add_task_options, compile_checked, load_checked
 from .progress import planning_progress
-from .report import EXIT_BAD_INPUT, EXIT_OK, print_warnings
+from .report import EXIT_OK, bad_input, print_warnings
 
 SOLVERS = ("pgi", "cpgi", "exact", "random", "greedy")
 BASELINES = ("random", "greedy")
@@ -79,7 +78,7 @@ def run_plan(args) -> int:
         settings = _settings(args)
         settings.validate()
     except SettingsError as exc:
-        return _bad(str(exc), exc.hint or "see ipu plan --help")
+        return bad_input(str(exc), exc.hint or "see ipu plan --help")
     if args.threads:
         import numba
         numba.set_num_threads(max(1, min(args.threads, numba.config.NUMBA_NUM_THREADS)))
@@ -89,9 +88,9 @@ def run_plan(args) -> int:
             graph, value, cvalue, iterations, converged, notes = _solve(args, model,
                                                                         settings, progress)
     except BadPlanInput as exc:
-        return _bad(*exc.args)
+        return bad_input(*exc.args)
     except SettingsError as exc:
-        return _bad(str(exc), exc.hint or "see ipu plan --help")
+        return bad_input(str(exc), exc.hint or "see ipu plan --help")
     plan_s = time.perf_counter() - start
     doc = _document(args, model, task, settings, graph, value, cvalue, iterations,
                     converged, notes, knowledge)
@@ -138,10 +137,6 @@ def _solve(args, model, settings, progress=None):
     cvalue = result.constraint_value if args.solver == "cpgi" else None
     return result.graph, result.value, cvalue, result.iterations, result.converged, notes
 
-
-def _bad(message, hint):
-    print(f"ipu: error: {message}\n  hint: {hint}", file=sys.stderr)
-    return EXIT_BAD_INPUT
 
 
 def _document(args, model, task, settings, graph, value, cvalue, iterations, converged,
@@ -219,7 +214,7 @@ def run_simulate(args) -> int:
     from ipu.runtime.baselines import simulate_greedy, simulate_random
     from ipu.runtime.simulate import simulate_graph
     if args.episodes < 1:
-        return _bad(f"--episodes must be at least 1, not {args.episodes}", "e.g. --episodes 1000")
+        return bad_input(f"--episodes must be at least 1, not {args.episodes}", "e.g. --episodes 1000")
     doc, graph, model = load_policy_model(args.policy, args.task)
     if doc["solver"]["name"] == "random":
         stats = simulate_random(model, args.episodes, args.seed,
@@ -260,7 +255,7 @@ def run_graph(args) -> int:
     dot = to_dot(doc)
     suffix = Path(args.output).suffix.lower()
     if suffix not in (".dot", ".svg", ".png"):
-        return _bad(f"cannot write '{args.output}'", "use a .dot, .svg or .png file name")
+        return bad_input(f"cannot write '{args.output}'", "use a .dot, .svg or .png file name")
     data = dot.encode() if suffix == ".dot" else render_image(dot, suffix[1:])
     atomic_write_bytes(Path(args.output), data)
     print(f"{args.output}: {dot.count(' [label=') - dot.count(' -> ')} nodes drawn")

@@ -52,6 +52,14 @@ def print_warnings(warnings, stream=None) -> None:
         print(render_error(w), file=stream or sys.stderr)
 
 
+def bad_input(message: str, hint: str | None = None) -> int:
+    """One clear message (and a hint when there is one) for input ipu cannot use."""
+    print(f"ipu: error: {message}", file=sys.stderr)
+    if hint:
+        print(f"  hint: {hint}", file=sys.stderr)
+    return EXIT_BAD_INPUT
+
+
 def report_bug(exc: BaseException) -> int:
     """An unexpected exception: a short message, the traceback in a log file."""
     fd, path = tempfile.mkstemp(prefix="ipu-crash-", suffix=".log")

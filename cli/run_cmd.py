@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from .plan_cmd import load_policy_model
-from .report import EXIT_BAD_INPUT, EXIT_OK
+from .report import EXIT_OK, bad_input
 
 
 def add_run(sub) -> None:
@@ -46,13 +46,13 @@ def run_run(args) -> int:
     from ipu.runtime.tracking import ImpossibleHistory
     doc, graph, model = load_policy_model(args.policy, args.task)
     if doc["solver"]["name"] in ("random", "greedy"):
-        return _bad(f"{args.policy}: the {doc['solver']['name']} baseline has no graph to "
+        return bad_input(f"{args.policy}: the {doc['solver']['name']} baseline has no graph to "
                     "run", "ipu simulate runs baselines; plan with --solver pgi to run")
     try:
         user = _user(args.user, args.seed)
         state = _true_state(model, args.hidden, args.seed)
     except ValueError as exc:
-        return _bad(*exc.args)
+        return bad_input(*exc.args)
     trials = read_knowledge(args.knowledge, model)[1] if args.knowledge else 0
     settings = _replan_settings(doc, PGISettings)
     world = ModelWorld(model, state, args.seed)
@@ -60,11 +60,11 @@ def run_run(args) -> int:
     try:
         trial = execute(model, graph, world, user, settings, args.seed, on_step=show)
     except ImpossibleHistory as exc:
-        return _bad(str(exc), "the answers contradict each other or the task's model")
+        return bad_input(str(exc), "the answers contradict each other or the task's model")
     except NoAnswer as exc:
-        return _bad(*exc.args)
+        return bad_input(*exc.args)
     except SettingsError as exc:                   # replanning found no legal action
-        return _bad(f"replanning during the trial: {exc}", exc.hint or "")
+        return bad_input(f"replanning during the trial: {exc}", exc.hint)
     if args.log:
         lines = "".join(json.dumps(step, sort_keys=True) + "\n" for step in trial.steps)
         atomic_write_bytes(Path(args.log), lines.encode("utf-8"))
@@ -172,7 +172,3 @@ def observation_totals(model, steps) -> dict:
                 totals[channel.name] = totals.get(channel.name, 0) + int(channel.values[i])
     return totals
 
-
-def _bad(message, hint):
-    print(f"ipu: error: {message}\n  hint: {hint}", file=sys.stderr)
-    return EXIT_BAD_INPUT
