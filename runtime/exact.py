@@ -27,16 +27,21 @@ class ExactResult:
     beliefs: int = 0
 
 
-def initial_support(prior_values, prior_cum, prior_len, template) -> list[tuple[np.ndarray, float]]:
-    """Every initial state with positive probability, from the Model's prior tables."""
+def slot_choices(prior_values, prior_cum, prior_len) -> list[list[tuple[int, float]]]:
+    """Per state slot, its (value, probability) pairs of positive probability."""
     choices = []
     for slot in range(prior_len.shape[0]):
         n = int(prior_len[slot])
         probs = np.diff(np.concatenate([[0.0], prior_cum[slot, :n]]))
         choices.append([(int(prior_values[slot, i]), float(probs[i])) for i in range(n)
                         if probs[i] > 0])
+    return choices
+
+
+def initial_support(prior_values, prior_cum, prior_len, template) -> list[tuple[np.ndarray, float]]:
+    """Every initial state with positive probability, from the Model's prior tables."""
     out = []
-    for combo in itertools.product(*choices):
+    for combo in itertools.product(*slot_choices(prior_values, prior_cum, prior_len)):
         s = template.copy()
         p = 1.0
         for slot, (v, q) in enumerate(combo):

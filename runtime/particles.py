@@ -4,17 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from .exact import initial_support
+from .exact import initial_support, slot_choices
 
 
 def support_size(model) -> int:
     """How many initial states the prior gives positive probability."""
-    _, cum, length = model.prior_tables()
-    size = 1
-    for slot in range(length.shape[0]):
-        probs = np.diff(np.concatenate([[0.0], cum[slot, :int(length[slot])]]))
-        size *= int(np.count_nonzero(probs > 0))
-    return size
+    return int(np.prod([len(c) for c in slot_choices(*model.prior_tables())], dtype=object))
 
 
 def initial_particles(model, n: int, seed: int, exact: bool = True):
@@ -32,3 +27,12 @@ def initial_particles(model, n: int, seed: int, exact: bool = True):
         weights = np.array([p for _, p in support])
         return states, weights / weights.sum()
     return model.sample_initial(n, seed), np.full(n, 1.0 / n)
+
+
+def merge_identical(S, W):
+    """Identical states as one particle carrying their summed weight (exact for a
+    deterministic model: equal states have equal futures)."""
+    unique, inverse = np.unique(S, axis=0, return_inverse=True)
+    merged = np.zeros(unique.shape[0])
+    np.add.at(merged, inverse.reshape(-1), W)
+    return np.ascontiguousarray(unique, dtype=np.int32), merged

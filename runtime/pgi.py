@@ -17,7 +17,7 @@ from numba.typed import Dict
 
 from . import passes
 from .graph import PolicyGraph
-from .particles import initial_particles
+from .particles import initial_particles, merge_identical
 from .planner import planner_for
 
 OBJECTIVES = {"reward": passes.REWARD, "constraint": passes.LEXICOGRAPHIC,
@@ -440,10 +440,7 @@ def node_belief(S, W, deterministic: bool, cap: int, rng):
     model is deterministic, since equal states then have equal futures), otherwise at
     most ``cap`` particles resampled in proportion to their weights."""
     if deterministic:
-        unique, inverse = np.unique(S, axis=0, return_inverse=True)
-        merged = np.zeros(unique.shape[0])
-        np.add.at(merged, inverse.reshape(-1), W)
-        return np.ascontiguousarray(unique, dtype=np.int32), merged
+        return merge_identical(S, W)
     if S.shape[0] <= cap:
         return np.ascontiguousarray(S), np.ascontiguousarray(W)
     total = W.sum()

@@ -14,7 +14,7 @@ from collections import defaultdict
 
 import numpy as np
 
-from .particles import initial_particles
+from .particles import initial_particles, merge_identical
 from .planner import planner_for
 
 
@@ -94,10 +94,7 @@ class ParticleBelief:
 
     def _merge_duplicates(self) -> None:
         keep = self.weights > 0
-        unique, inverse = np.unique(self.states[keep], axis=0, return_inverse=True)
-        merged = np.zeros(unique.shape[0])
-        np.add.at(merged, inverse.reshape(-1), self.weights[keep])
-        self.states, self.weights = np.ascontiguousarray(unique, np.int32), merged
+        self.states, self.weights = merge_identical(self.states[keep], self.weights[keep])
 
     # ------------------------------------------------------------ reading
 
