@@ -39,12 +39,13 @@ def plan_flat_pgi(flat, length: int, width: int, iterations: int, seed: int,
     rng = np.random.default_rng(seed)
     action = rng.integers(0, A, size=(length, width)).astype(np.int32)
     nxt = rng.integers(0, width, size=(length, width, O)).astype(np.int32)
-    alpha = np.zeros((length, width, S))
+    # alpha always holds the current graph's values: evaluated here and after each
+    # backward pass (seeding changes beliefs, not the graph)
+    alpha = evaluate(d, action, nxt, periodic, np.zeros((length, width, S)))
     best, best_value, history, stall = None, -np.inf, [], 0
     for it in range(1, iterations + 1):
         beliefs = forward(d, action, nxt, periodic)
         _seed_unused(d, action, beliefs, rng)
-        alpha = evaluate(d, action, nxt, periodic, alpha)
         changed = _backward(d, action, nxt, alpha, beliefs, periodic)
         alpha = evaluate(d, action, nxt, periodic, alpha)
         value = float(d.start @ alpha[0, 0])
@@ -58,11 +59,10 @@ def plan_flat_pgi(flat, length: int, width: int, iterations: int, seed: int,
         if stall >= patience:
             break
     action, nxt, alpha = best
-    values = np.array([[float(beliefs_value(b, alpha[l, q])) for q, b in enumerate(layer)]
-                       for l, layer in enumerate(forward(d, action, nxt, periodic))])
-    reach = np.array([[float(b.sum()) for b in layer] for layer in forward(d, action, nxt,
-                                                                          periodic)])
-    graph = PolicyGraph(action, nxt, values, reach, periodic)
+    visits = forward(d, action, nxt, periodic)
+    values = np.array([[beliefs_value(b, alpha[l, q]) for q, b in enumerate(layer)]
+                       for l, layer in enumerate(visits)])
+    graph = PolicyGraph(action, nxt, values, visits.sum(axis=2), periodic)
     return FlatPlan(graph, best_value, len(history), stall >= patience,
                     time.perf_counter() - start, history)
 
