@@ -23,6 +23,7 @@ from .objects import build_objects, resolve_domains
 from .observations import build_alphabet
 from .lint import task_warnings
 from .typecheck import Ctx, Symbols, Typer, children, properties_hint, suggest
+from .world import declare_world
 from .types import BOOL, FLOAT, INT, obj
 
 
@@ -70,6 +71,7 @@ def check_task(spec, options: CheckOptions | None = None) -> ir.TaskIR:
     default_obs = _default_observe(spec, typer, diag)
     goal, risk, rewards = _outcomes(spec, typer, diag)
     constraints = _constraints(spec, options.prefs, typer, diag)
+    world = declare_world(spec, typer, actions, diag)
     diag.raise_if_any()
     grounded = ground_actions(actions, sym, options.max_actions)
     task = ir.TaskIR(
@@ -78,7 +80,7 @@ def check_task(spec, options: CheckOptions | None = None) -> ir.TaskIR:
         ground_actions=grounded, settle_rounds=rounds, settle=settle, observe=default_obs,
         goal=goal, risk=risk, reward_goal=rewards[0], reward_risk=rewards[1],
         reward_step=rewards[2], discount=discount, horizon=horizon, questions=questions,
-        constraints=constraints)
+        constraints=constraints, world=world)
     _summarize(task, sym, spec)
     task.warnings = diag.warnings + _warnings(task, spec)
     return task

@@ -330,6 +330,52 @@ class Constraint:
     span: Span | None
 
 
+@dataclass(frozen=True)
+class BodyBinding:
+    """The objects of one type as rigid bodies of the physical world (task units, kg).
+
+    ``var`` is bound to the object; ``facts`` are the variables a read-back expression
+    sees besides it: tower_level, left_edge, fell_from.
+    """
+
+    var: Var
+    type_name: str
+    cond: Expr | None
+    width: Expr
+    height: Expr
+    shell_mass: Expr
+    point_mass: Expr
+    point_x: Expr | None
+    point_y: Expr | None
+    fixed: Expr
+    level: Expr
+    x: Expr
+    read: tuple[tuple[str, Expr], ...]
+    facts: tuple[Var, Var, Var]
+    span: Span | None
+
+
+@dataclass(frozen=True)
+class ArmMotion:
+    """What the arm does for one action schema: put a body at x, store it, or nothing."""
+
+    action: str
+    primitive: str                     # "put" | "store" | "none"
+    body: Expr | None
+    x: Expr | None
+    span: Span | None
+
+
+@dataclass(frozen=True)
+class WorldBinding:
+    unit: float                        # metres per task length unit
+    friction: float | None
+    elasticity: float | None
+    bodies: tuple[BodyBinding, ...]
+    motions: dict[str, ArmMotion]
+    span: Span | None
+
+
 @dataclass
 class TaskIR:
     """Everything the compiler needs, checked and resolved."""
@@ -356,6 +402,7 @@ class TaskIR:
     horizon: int | None
     questions: int
     constraints: list[Constraint]
+    world: WorldBinding | None = None
     warnings: list = field(default_factory=list)
     stats: dict = field(default_factory=dict)
 

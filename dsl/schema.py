@@ -541,6 +541,67 @@ class Requirement(Spec):
     message: Str | None = None
 
 
+# --- the physical world ------------------------------------------------------------
+
+
+class WorldBody(Spec):
+    """How the objects of a type are rigid bodies; the key is a loop head such as
+    ``"b in box"`` (a filter ``if ...`` may follow). Lengths are in task units."""
+
+    width: NumExpr
+    height: NumExpr
+    shell_mass: NumExpr = 0
+    """kg, spread evenly over the body."""
+    point_mass: NumExpr = 0
+    """kg at (point_x, point_y): a coin, a weight."""
+    point_x: NumExpr | None = None
+    """From the body's left edge; the middle when absent."""
+    point_y: NumExpr | None = None
+    """From the body's bottom; the middle when absent."""
+    fixed: Cond = False
+    """The world holds the body still (a foundation); the arm never moves it."""
+    level: IntExpr
+    """Where the body stands in a state: its level in the tower, -1 for storage."""
+    x: NumExpr
+    """Its left edge in a state."""
+    read: dict[Name, Expr] = {}
+    """dynamic property -> its value read back from the settled world."""
+
+
+class ArmPrimitive(Spec):
+    """The arm motion of an action: ``{put: BODY, x: X}`` or ``{store: BODY}``."""
+
+    _hint: ClassVar[str] = "write {put: b, x: x}, {store: b} or none"
+    put: Expr | None = None
+    x: NumExpr | None = None
+    store: Expr | None = None
+
+
+def _arm_kind(value) -> str | None:
+    return {"scalar": "<none>", "mapping": "<motion>"}.get(_shape(value))
+
+
+ArmAction = _tagged(
+    _arm_kind,
+    {"<none>": Str, "<motion>": ArmPrimitive},
+    "{put: BODY, x: X}, {store: BODY} or none",
+    hint="e.g. place: {put: b, x: x}",
+)
+
+
+class WorldSpec(Spec):
+    """The binding of the task to a physical world (``ipu run --world pymunk``)."""
+
+    doc: Str | None = None
+    unit: NumExpr = 0.05
+    """Metres per length unit of the task."""
+    friction: NumExpr | None = None
+    elasticity: NumExpr | None = None
+    bodies: dict[Str, WorldBody] = {}
+    actions: dict[Name, ArmAction] = {}
+    """action name -> its arm motion; questions need none."""
+
+
 # --- the files ----------------------------------------------------------------------
 
 
@@ -572,6 +633,8 @@ class TaskSpec(Spec):
     constraints: list[Constraint] = []
     requires: list[Requirement] = []
     plugins: dict[Name, Str] = {}
+    world: WorldSpec | None = None
+    """How the task maps to a physical world (bodies, arm motions, read-back)."""
 
     @field_validator("ipu")
     @classmethod

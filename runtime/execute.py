@@ -5,7 +5,13 @@ The executor follows the graph observation by observation and keeps a particle b
 the graph runs out of layers, when the observation leads to a node the plan never
 reached (no particle was there, so its action was never fitted), when the next action
 is not legal in every state the belief holds possible, or when no particle predicted
-the observation. Questions go to a ``User``; a world knows nothing of the graph.
+what was seen. Questions go to a ``User``; a world knows nothing of the graph.
+
+A world has ``step(action) -> (obs, reward, status)`` and ``observed()``, the state it
+now shows (only its observable slots are read). A world that is not the model itself
+(``follows_model = False``: physics, a robot) may surprise the model; it may also stop
+the trial with ``WorldStop`` (an arm that cannot reach, a pose no state describes),
+which ends the trial safely with the reason in ``Trial.stopped``.
 """
 
 from __future__ import annotations
@@ -14,32 +20,48 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .pgi import PGISettings, plan_pgi
+from .pgi import PGISettings, SettingsError, plan_pgi
 from .rng import uniform
 from .tracking import ParticleBelief
 
 RUNNING, GOAL = 0, 1
 
 
+class WorldStop(Exception):
+    """The world cannot go on with the trial (the message says why); nothing moved."""
+
+
 class ModelWorld:
     """The task's own model as the world: a true state, stepped by the kernels."""
+
+    follows_model = True
 
     def __init__(self, model, state, seed: int):
         self.model, self.state, self.seed = model, np.array(state, np.int32), seed
         self._k = 0
 
     def step(self, action: int):
-        k = self.model.kernels
-        if not k.legal(self.state, action):
-            raise RuntimeError(f"the world refuses {self.model.describe_action(action)}")
-        u = np.array([uniform(self.seed, 0, self._k, j)
-                      for j in range(max(self.model.n_uniforms, 1))])
-        out = np.empty_like(self.state)
-        obs, reward, status = k.step(self.state, int(action), out, u)
-        if status < 0:
-            raise RuntimeError(self.model.fault_message(status))
+        out, obs, reward, status = model_step(self.model, self.state, action,
+                                              self.seed, self._k)
         self.state, self._k = out, self._k + 1
-        return int(obs), float(reward), int(status)
+        return obs, reward, status
+
+    def observed(self):
+        return self.state
+
+
+def model_step(model, state, action: int, seed: int, k: int):
+    """The model's own step from a true state, with the world's k-th random numbers."""
+    kernels = model.kernels
+    if not kernels.legal(state, action):
+        raise WorldStop(f"the world refuses {model.describe_action(action)}: it is not "
+                        "legal in the true state")
+    u = np.array([uniform(seed, 0, k, j) for j in range(max(model.n_uniforms, 1))])
+    out = np.empty_like(state)
+    obs, reward, status = kernels.step(state, int(action), out, u)
+    if status < 0:
+        raise RuntimeError(model.fault_message(status))
+    return out, int(obs), float(reward), int(status)
 
 
 class TruthfulUser:
@@ -109,6 +131,7 @@ class Trial:
     replans: int = 0
     surprises: int = 0
     belief: ParticleBelief | None = None
+    stopped: str | None = None          # why the trial stopped before it ended
 
     @property
     def success(self) -> bool:
@@ -126,30 +149,42 @@ class Trial:
 def execute(model, graph, world, user, settings: PGISettings, seed: int = 0,
             max_steps: int | None = None, on_step=None) -> Trial:
     """Run one trial. ``settings`` are used for replanning; ``on_step(record)`` sees
-    each step as it happens."""
+    each step as it happens. A world's stop or a replanning that finds no legal action
+    ends the trial with ``Trial.stopped`` set instead of raising."""
     belief = ParticleBelief(model, settings.particles, seed)
     trial, gamma = Trial(belief=belief), float(model.discount)
+    reanchor = not getattr(world, "follows_model", True)
     limit = max_steps or model.horizon or 10 * graph.length
     layer, q, why = 0, 0, None
     for t in range(limit):
         if why is None and not belief.legal(graph.action[layer, q]):
             why = "the next action is not legal in every state the belief allows"
         if why is not None:
-            graph = _replan(model, belief, settings, seed + 1 + trial.replans)
+            try:
+                graph = _replan(model, belief, settings, seed + 1 + trial.replans)
+            except SettingsError as exc:
+                trial.stopped = f"replanning after {why}: {exc}; {_state_text(model, belief)}"
+                break
             trial.replans += 1
             layer, q = 0, 0
         a = int(graph.action[layer, q])
-        obs, reward, status = world.step(a)
+        try:
+            obs, reward, status = world.step(a)
+        except WorldStop as exc:
+            trial.stopped = str(exc)
+            break
         question = bool(model.is_oracle[a])
         if question:
             obs = user.answer(model, a, obs)
-        expected = belief.update(a, obs)
+        expected = belief.update(a, obs, world.observed(), reanchor)
         trial.surprises += not expected
         trial.discounted_reward += gamma ** t * reward
         record = {"t": t, "layer": layer, "node": q, "action": model.describe_action(a),
                   "observation": model.describe_obs(obs), "reward": reward,
                   "status": status, "question": question, "replanned": why,
                   "belief": _named(belief.marginals())}
+        if hasattr(world, "last_step"):
+            record["world"] = world.last_step
         trial.steps.append(record)
         if on_step:
             on_step(record)
@@ -162,10 +197,16 @@ def execute(model, graph, world, user, settings: PGISettings, seed: int = 0,
     return trial
 
 
+def _state_text(model, belief) -> str:
+    S, W = belief.particles()
+    best = int(np.argmax(W))
+    return f"the most likely state: {model.describe_state(S[best])}"
+
+
 def _next_node(graph, layer, q, obs, expected):
     """Why the graph cannot be followed after this observation (None when it can)."""
     if not expected:
-        return "no particle predicted the observation"
+        return "no particle predicted what was seen"
     if layer + 1 == graph.length and not graph.periodic:
         return "the graph ran out of layers"
     nxt_layer = (layer + 1) % graph.length

@@ -2,10 +2,16 @@
 
 Each step moves every particle with the Model's ``step`` and weights it by
 ``obs_likelihood`` of the observation actually seen (a bootstrap particle filter; for a
-deterministic task whose prior was enumerated, the exact belief). When no particle
-explains an observation, the belief is rebuilt by drawing fresh particles from the
-initial belief and replaying the whole history; only when that fails too is the
-history declared impossible under the model.
+deterministic task whose prior was enumerated, the exact belief). When the world also
+shows its state (the observable slots: dynamic observable properties, the counters and
+whether the trial has ended), particles that disagree with it are dropped: a particle
+that reached the goal cannot stay in the belief of a trial that goes on.
+
+When no particle explains a step, the belief is rebuilt by drawing fresh particles from
+the initial belief and replaying the whole history. When that fails too, the history is
+impossible under the model: an error for the model's own world (someone lied), and for
+a physical world a surprise of physics, after which the belief is re-anchored: what the
+robot knew of hidden properties before the step, in the state the world now shows.
 """
 
 from __future__ import annotations
@@ -26,45 +32,73 @@ class ParticleBelief:
     def __init__(self, model, n: int, seed: int):
         self.model, self.n, self.seed = model, n, seed
         self.states, self.weights = initial_particles(model, n, seed)
-        self.history: list[tuple[int, int]] = []
+        self.history: list[tuple[int, int, np.ndarray | None]] = []
         self.rebuilds = 0
+        self.anchors = 0
+        self._start: tuple[np.ndarray, np.ndarray] | None = None   # set by a re-anchor
+        hidden = set(model.hidden_slots)
+        self.observable = np.array([i not in hidden for i in range(model.state_size)])
         self._passes = planner_for(model)
 
     # ------------------------------------------------------------ updating
 
-    def update(self, action: int, obs: int) -> bool:
-        """Condition on (action, obs). Returns False when the observation was a surprise:
-        no particle predicted it, so the belief had to be rebuilt from the history."""
+    def update(self, action: int, obs: int, seen=None, reanchor: bool = False) -> bool:
+        """Condition on (action, obs) and, when given, on ``seen``: the world's state,
+        of which only the observable slots are read. Returns False when this was a
+        surprise: no particle predicted it, so the belief had to be rebuilt (or, with
+        ``reanchor``, re-anchored on what the world shows when nothing explains it)."""
         depth = len(self.history)
-        self.history.append((int(action), int(obs)))
-        after, w = self._advance(self.states, self.weights, action, obs, depth)
+        seen = None if seen is None else np.asarray(seen, np.int32)
+        before = (self.states, self.weights)
+        self.history.append((int(action), int(obs), seen))
+        after, w = self._advance(self.states, self.weights, action, obs, depth, seen)
         if w.sum() > 0:
             self.states, self.weights = after, w / w.sum()
             self._resample_if_degenerate()
             return True
-        self._rebuild()
+        try:
+            self._rebuild()
+        except ImpossibleHistory:
+            if not reanchor or seen is None:
+                raise
+            self._reanchor(before, after, seen)
         return False
 
-    def _advance(self, states, weights, action, obs, depth):
+    def _advance(self, states, weights, action, obs, depth, seen=None):
         after, w, fault = self._passes.filter_step(
             states, weights, int(action), int(obs), self._stream(), depth,
             self.model.n_uniforms)
         if fault < 0:
             from ipu.compiler.model import ModelFault
             raise ModelFault(self.model.fault(fault), int(fault))
+        if seen is not None:
+            differs = (after[:, self.observable] != seen[self.observable]).any(axis=1)
+            w = np.where(differs, 0.0, w)
         return after, w
+
+    def _reanchor(self, before, after, seen) -> None:
+        """The belief over hidden values from before the step, each particle moved to
+        the state the world shows; later rebuilds replay from here."""
+        states, weights = before
+        live = weights > 0
+        moved = np.array(after[live], np.int32)
+        moved[:, self.observable] = seen[self.observable]
+        self.states, self.weights = merge_identical(moved, weights[live] / weights[live].sum())
+        self._start = (self.states.copy(), self.weights.copy())
+        self.history = []
+        self.anchors += 1
 
     def _stream(self) -> int:
         return self.seed * 7_919 + self.rebuilds
 
     def _rebuild(self, rounds: int = 20) -> None:
-        """Fresh particles from the initial belief, replayed through the history."""
+        """Fresh particles from the initial belief (or the last anchor), replayed
+        through the history."""
         for _ in range(rounds):
             self.rebuilds += 1
-            S = self.model.sample_initial(self.n, self._stream())
-            W = np.full(self.n, 1.0 / self.n)
-            for depth, (a, o) in enumerate(self.history):
-                S, W = self._advance(S, W, a, o, depth)
+            S, W = self._fresh()
+            for depth, (a, o, seen) in enumerate(self.history):
+                S, W = self._advance(S, W, a, o, depth, seen)
                 if W.sum() <= 0:
                     break
             if W.sum() > 0:
@@ -72,10 +106,18 @@ class ParticleBelief:
                 self._resample_if_degenerate()
                 return
         steps = ", ".join(f"{self.model.describe_action(a)} → {self.model.describe_obs(o)}"
-                          for a, o in self.history[-3:])
+                          for a, o, _ in self.history[-3:])
         raise ImpossibleHistory(
             f"no state of the model explains what was seen ({len(self.history)} steps; "
             f"last: {steps}); {rounds * self.n:,} fresh particles tried")
+
+    def _fresh(self):
+        if self._start is None:
+            return self.model.sample_initial(self.n, self._stream()), np.full(self.n, 1.0 / self.n)
+        S, W = self._start
+        rng = np.random.default_rng([self.seed, self.rebuilds, 3])
+        picks = rng.choice(len(W), size=self.n, p=W)
+        return np.ascontiguousarray(S[picks]), np.full(self.n, 1.0 / self.n)
 
     def _resample_if_degenerate(self) -> None:
         """Systematic resampling when the effective sample size drops below half the

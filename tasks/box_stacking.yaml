@@ -1,8 +1,9 @@
 # Box stacking under uncertainty: the reference task of the thesis (chapters 4 and 5).
 #
-# Every decision the thesis leaves open is settled in /work/shared/design/box_stacking.md;
-# this file implements those decisions and nothing else. The model lives entirely in the
-# language (no plugins).
+# Every decision the thesis leaves open is settled here (docs/language.md, "Box stacking:
+# the reference model", lists them). The model lives entirely in the language (no
+# plugins); the world: section at the end binds it to the pymunk world of `ipu run
+# --world pymunk`, where boxes are real bodies and the model's rule is put to the test.
 #
 #   ipu check tasks/box_stacking.yaml                       basic problem, 4 boxes
 #   ipu check tasks/box_stacking.yaml -p boxes=6            E1/E2 with 6 boxes
@@ -104,6 +105,19 @@ params:
     type: float
     default: 0.9
     doc: Discount per action; a tower finished after n actions is worth 100·discount^(n−1).
+  coin_mass:
+    type: float
+    default: 0.01
+    doc: >
+      Physical world only (ipu run --world pymunk): the coin's mass in kg. The model
+      never reads it: there the coin is the whole mass of a box.
+  shell_mass:
+    type: float
+    default: 0.01
+    doc: >
+      Physical world only: the mass of a box's paper shell in kg, spread evenly over
+      the box. The model ignores it (thesis Algorithm 1); the default, equal to the coin,
+      is the thesis' real proportions, and docs/physics.md measures what that costs.
 
 requires:
   - check: setting == weights or cells == 2
@@ -124,6 +138,8 @@ requires:
     message: discount must be in (0, 1]
   - check: 0 <= answer_reliability <= 1
     message: answer_reliability is a probability
+  - check: coin_mass > 0 and shell_mass >= 0
+    message: a coin weighs something, and a shell cannot weigh less than nothing
 
 enums:
   color: [yellow, blue, red, green]
@@ -351,3 +367,30 @@ reward: {goal: 100}
 discount: discount
 horizon: max_actions
 questions: questions
+
+world:
+  doc: >
+    Each box is a rigid body one unit high: a uniform paper shell plus the coin, a point
+    mass at the centre of its cell, so its centre of gravity lies between the box's
+    middle and the coin. The foundation is held still. Placing moves the box with the
+    arm (boxes above a tower box are brushed into storage first); the tower is read back
+    from the settled poses.
+  unit: 0.05
+  bodies:
+    b in box:
+      width: b.length
+      height: 1
+      shell_mass: shell_mass
+      point_mass: coin_mass
+      point_x: (b.coin + 0.5) * b.length / b.cells
+      fixed: b.fixed
+      level: b.level
+      x: b.x
+      read:
+        level: tower_level
+        x: left_edge if tower_level >= 0 else 0
+        # A box that fell from above the height limit breaks; one stored on purpose does not.
+        broken: b.broken or fell_from > height_limit
+  actions:
+    place: {put: b, x: x}
+    store: {store: b}

@@ -1,5 +1,5 @@
 # RockSample[n,k] (Smith & Simmons, "Heuristic search value iteration for POMDPs", 2004)
-# with the five standard layouts of /work/shared/design/pgi.md.
+# with the five standard layouts of the literature (figures in docs/benchmarks.md).
 #
 #   ipu check tasks/rock_sample.yaml                          RS(4,4)
 #   ipu check tasks/rock_sample.yaml -p n=7 -p k=8            RS(7,8)

@@ -1,5 +1,5 @@
 # The Tiger problem (Kaelbling, Littman & Cassandra 1998), exactly as in the classic
-# tiger.pomdp file and /work/shared/design/pgi.md. With the defaults the optimal value
+# tiger.pomdp file (published figures: docs/benchmarks.md). With the defaults the optimal value
 # from the uniform start is about 19.4 (SARSOP/HSVI). There is no goal and no horizon:
 # the problem runs forever and only the discount makes its value finite, so PGI plans
 # a periodic policy graph for it.
