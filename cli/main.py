@@ -10,7 +10,7 @@ from ipu.dsl.errors import TaskError, TaskErrors
 
 from ipu.runtime.policy_file import InputFileError
 
-from . import commands, compile_cmd, export_cmd, plan_cmd, run_cmd
+from . import agreement_cmd, commands, compile_cmd, export_cmd, plan_cmd, run_cmd
 from .report import EXIT_BAD_INPUT, EXIT_OK, bad_input, print_errors, report_bug
 
 
@@ -37,6 +37,7 @@ def build_parser() -> argparse.ArgumentParser:
     plan_cmd.add_simulate(sub)
     plan_cmd.add_graph(sub)
     run_cmd.add_run(sub)
+    agreement_cmd.add_agreement(sub)
     export_cmd.add_export(sub)
     commands.add_schema(sub)
     return p

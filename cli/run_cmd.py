@@ -15,14 +15,20 @@ def add_run(sub) -> None:
     p = sub.add_parser("run", help="execute a policy once, asking the user its questions",
                        description="Execute the policy against a world: follow the graph, "
                        "track the belief with particles, replan from the belief when the "
-                       "graph cannot be followed, ask the user where the policy asks. Only "
-                       "the task's own model is a world so far (--world model).",
-                       epilog="example: ipu run p.json --hidden unknown_1.coin=1 "
-                       "--knowledge k.json --log run.jsonl")
+                       "graph cannot be followed, ask the user where the policy asks. The "
+                       "world is the task's own model, or the pymunk physics world of its "
+                       "world: section, where a simulated arm moves the bodies and the "
+                       "state is read back from the settled poses.",
+                       epilog="example: ipu run p.json --world pymunk --render run.gif "
+                       "--hidden unknown_1.coin=1 --knowledge k.json --log run.jsonl")
     p.add_argument("policy", metavar="POLICY")
-    p.add_argument("--world", choices=("model",), default="model",
-                   help="model: the task's own model, with hidden values from --hidden or "
-                   "sampled from the policy's initial belief")
+    p.add_argument("--world", choices=("model", "pymunk"), default="model",
+                   help="model: the task's own model; pymunk: 2D physics with a simulated "
+                   "arm, as the task's world: section binds it. Hidden values come from "
+                   "--hidden or are sampled from the policy's initial belief")
+    p.add_argument("--render", metavar="FILE.gif|FILE.png",
+                   help="pymunk world: draw the world after every step (an animated GIF, "
+                   "or a PNG sheet of all frames)")
     p.add_argument("--user", default="truthful", metavar="truthful|terminal|noisy:P",
                    help="who answers questions: the world's truth (with the task's "
                    "reliability), a person at this terminal, or right with probability P")
@@ -53,32 +59,89 @@ def run_run(args) -> int:
         state = _true_state(model, args.hidden, args.seed)
     except ValueError as exc:
         return bad_input(*exc.args)
+    problem = _unusable_outputs(args, model)
+    if problem:
+        return bad_input(*problem)
     trials = read_knowledge(args.knowledge, model)[1] if args.knowledge else 0
     settings = _replan_settings(doc, PGISettings)
-    world = ModelWorld(model, state, args.seed)
-    show = None if args.json else _printer(model)
+    world = ModelWorld(model, state, args.seed) if args.world == "model" else \
+        _pymunk_world(model, state, args.seed)
+    frames = _frames(world) if args.render else None
+    show = _steps(None if args.json else _printer(model), frames)
     try:
         trial = execute(model, graph, world, user, settings, args.seed, on_step=show)
     except ImpossibleHistory as exc:
         return bad_input(str(exc), "the answers contradict each other or the task's model")
     except NoAnswer as exc:
         return bad_input(*exc.args)
-    except SettingsError as exc:                   # replanning found no legal action
+    except SettingsError as exc:                   # the policy's own settings are unusable
         return bad_input(f"replanning during the trial: {exc}", exc.hint)
     if args.log:
         lines = "".join(json.dumps(step, sort_keys=True) + "\n" for step in trial.steps)
         atomic_write_bytes(Path(args.log), lines.encode("utf-8"))
-    if args.knowledge and trial.status != 0:
+    if args.knowledge and (trial.status != 0 or trial.stopped):
         slots = static_hidden_slots(model)
         write_knowledge(args.knowledge, model, trial.belief.marginals(slots), trials + 1)
+    if frames is not None:
+        frames.save(args.render)
+    if trial.stopped:
+        print(f"ipu run: the trial stopped safely: {trial.stopped}", file=sys.stderr)
     summary = _summary(model, trial, args)
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
         for key, value in summary.items():
-            if key != "totals":
+            if key == "totals":
+                for channel, total in value.items():
+                    print(f"  {channel + ' (total)':<20} {total}")
+            elif value is not None and key != "fallen":
                 print(f"  {key:<20} {value}")
     return EXIT_OK
+
+
+def _pymunk_world(model, state, seed: int):
+    from ipu.hardware import ArmError
+    from ipu.runtime.physical import PhysicalWorld
+
+    from .pymunk_world import arm_factory
+    return PhysicalWorld(model, state, seed, arm_factory(model.task.world), (ArmError,))
+
+
+def _frames(world):
+    from .pymunk_world import Frames
+    return Frames(world)
+
+
+def _steps(*callbacks):
+    """One on_step that calls each of the given ones (None skipped)."""
+    live = [c.on_step if hasattr(c, "on_step") else c for c in callbacks if c is not None]
+
+    def on_step(record):
+        for c in live:
+            c(record)
+    return on_step
+
+
+def _unusable_outputs(args, model):
+    """(message, hint) when an option cannot work, found before the trial starts."""
+    if args.world == "pymunk" and model.task.world is None:
+        return (f"{model.task.file}: task {model.task.name} has no world: section, so it "
+                "cannot run in the pymunk world", "add a world: section that binds its "
+                "bodies and arm motions (docs/language.md, 'The physical world'), or run "
+                "with --world model")
+    if args.render and args.world != "pymunk":
+        return ("--render draws the pymunk world; the model world has no pictures",
+                "add --world pymunk, or drop --render (ipu graph draws the policy)")
+    if args.render and Path(args.render).suffix.lower() not in (".gif", ".png"):
+        return (f"--render {args.render}: give a .gif or .png file", "e.g. --render run.gif")
+    for option, path in (("--log", args.log), ("--knowledge", args.knowledge),
+                         ("--render", args.render)):
+        if path and not Path(path).resolve().parent.is_dir():
+            return (f"{option} {path}: the folder {Path(path).parent} does not exist",
+                    "create it first, or write the file elsewhere")
+        if path and Path(path).is_dir():
+            return (f"{option} {path}: that is a folder, not a file", "name a file")
+    return None
 
 
 def _user(text: str, seed: int):
@@ -150,12 +213,15 @@ def _printer(model):
 
 
 def _summary(model, trial, args) -> dict:
+    from ipu.compiler.layout import STATUS_NAMES
     totals = observation_totals(model, trial.steps)
+    status = "stopped" if trial.stopped else STATUS_NAMES[trial.status]
     return {"success": trial.success, "actions": trial.actions,
             "questions": trial.questions, "fallen": totals.get("fallen"),
             "discounted_reward": round(trial.discounted_reward, 9),
             "replans": trial.replans, "surprises": trial.surprises,
-            "status": trial.status, "log": args.log, "knowledge": args.knowledge,
+            "status": status, "stopped": trial.stopped, "world": args.world,
+            "log": args.log, "knowledge": args.knowledge, "render": args.render,
             "totals": totals}
 
 

@@ -221,6 +221,9 @@ def _advance(graph, layer, q, obs):
 
 def _replan(model, belief, settings: PGISettings, seed: int):
     S, W = belief.particles()
+    running = S[:, model.layout.status] == RUNNING      # a finished particle has no future
+    if running.any():
+        S, W = S[running], W[running] / W[running].sum()
     replan = PGISettings(**{**settings.__dict__, "seed": seed})
     return plan_pgi(model, replan, initial=(S, W)).graph
 

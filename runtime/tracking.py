@@ -10,8 +10,11 @@ that reached the goal cannot stay in the belief of a trial that goes on.
 When no particle explains a step, the belief is rebuilt by drawing fresh particles from
 the initial belief and replaying the whole history. When that fails too, the history is
 impossible under the model: an error for the model's own world (someone lied), and for
-a physical world a surprise of physics, after which the belief is re-anchored: what the
-robot knew of hidden properties before the step, in the state the world now shows.
+a physical world a surprise of physics, after which the belief is re-anchored. What the
+robot inferred from physics before is then in doubt (the model mispredicted it once), so
+the hidden values start again from the prior, kept only to the user's answers and to
+this step where they explain it, in the state the world now shows; later rebuilds
+replay from that anchor.
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ class ParticleBelief:
         self.model, self.n, self.seed = model, n, seed
         self.states, self.weights = initial_particles(model, n, seed)
         self.history: list[tuple[int, int, np.ndarray | None]] = []
+        self.answers: list[tuple[int, int]] = []      # (question, answer), never forgotten
         self.rebuilds = 0
         self.anchors = 0
         self._start: tuple[np.ndarray, np.ndarray] | None = None   # set by a re-anchor
@@ -49,8 +53,10 @@ class ParticleBelief:
         ``reanchor``, re-anchored on what the world shows when nothing explains it)."""
         depth = len(self.history)
         seen = None if seen is None else np.asarray(seen, np.int32)
-        before = (self.states, self.weights)
+        before = self.states[self.weights > 0][0]
         self.history.append((int(action), int(obs), seen))
+        if self.model.is_oracle[int(action)]:
+            self.answers.append((int(action), int(obs)))
         after, w = self._advance(self.states, self.weights, action, obs, depth, seen)
         if w.sum() > 0:
             self.states, self.weights = after, w / w.sum()
@@ -61,7 +67,7 @@ class ParticleBelief:
         except ImpossibleHistory:
             if not reanchor or seen is None:
                 raise
-            self._reanchor(before, after, seen)
+            self._reanchor(before, action, obs, seen)
         return False
 
     def _advance(self, states, weights, action, obs, depth, seen=None):
@@ -76,17 +82,33 @@ class ParticleBelief:
             w = np.where(differs, 0.0, w)
         return after, w
 
-    def _reanchor(self, before, after, seen) -> None:
-        """The belief over hidden values from before the step, each particle moved to
-        the state the world shows; later rebuilds replay from here."""
-        states, weights = before
-        live = weights > 0
-        moved = np.array(after[live], np.int32)
-        moved[:, self.observable] = seen[self.observable]
-        self.states, self.weights = merge_identical(moved, weights[live] / weights[live].sum())
+    def _reanchor(self, before, action, obs, seen) -> None:
+        """Prior particles in the state before the step, weighted by the user's answers,
+        moved by the step: those that explain it if any do, else all of them, in the
+        state the world shows."""
+        S, W = initial_particles(self.model, self.n, self._stream())
+        S = np.array(S, np.int32)
+        S[:, self.observable] = before[self.observable]
+        W = self._weigh_answers(S, W)
+        after, w = self._advance(S, W, action, obs, 0, seen)
+        if w.sum() <= 0:
+            after[:, self.observable] = seen[self.observable]
+            w = W
+        self.states, self.weights = merge_identical(after[w > 0], w[w > 0] / w.sum())
         self._start = (self.states.copy(), self.weights.copy())
         self.history = []
         self.anchors += 1
+
+    def _weigh_answers(self, S, W):
+        """W times the likelihood of every answer so far (asked of a copy of S that may
+        ask: a question reads only hidden values)."""
+        asking = S.copy()
+        asking[:, self.model.layout.questions] = 1
+        asking[:, self.model.layout.status] = 0
+        for q, answer in self.answers:
+            _, w = self._advance(asking, W, q, answer, 0)
+            W = w if w.sum() > 0 else W
+        return W / W.sum()
 
     def _stream(self) -> int:
         return self.seed * 7_919 + self.rebuilds

@@ -1,0 +1,118 @@
+"""A physical world for the executor: an arm moves bodies, the settled poses are read back.
+
+The task's ``world:`` binding (compiler.world_state.WorldMap) says which objects are
+bodies, which arm motion each action is and how the state follows from what the world
+shows. ``PhysicalWorld`` turns a discrete action into that motion, reads the state back
+from the settled poses, and computes the observation, reward and status with the task's
+own expressions from the state before and after. It never learns what a box is, and it
+imports no hardware: the caller hands it an arm built by ``make_arm`` (the pymunk world
+of ``ipu.hardware``, or a robot driver) and the arm's error types.
+
+Properties the binding does not read, the counters and the answer to a question follow
+the task's own model, stepped from the true state the world was built from.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict
+
+import numpy as np
+
+from ipu.compiler.interpret import Draws
+from ipu.compiler.world_state import Body, Facts, ReadBackError, WorldMap
+
+from .execute import WorldStop, model_step
+from .rng import uniform
+
+OFF_GRID = 0.25            # a body this far (in units) from a whole x is a surprise
+
+
+class PhysicalWorld:
+    """``make_arm(bodies: list[Body], unit: float)`` builds the arm on a world laid out
+    as the true initial state says; ``arm_errors`` are the exceptions its commands raise
+    for a motion it cannot make (they stop the trial safely)."""
+
+    follows_model = False
+
+    def __init__(self, model, state, seed: int, make_arm, arm_errors=()):
+        self.model, self.seed = model, seed
+        self.map = WorldMap(model.task)
+        self.state = np.array(state, np.int32)
+        self.bodies: list[Body] = self.map.bodies(self.state)
+        self.arm = make_arm(self.bodies, self.map.unit)
+        self.arm_errors = tuple(arm_errors)
+        self.last_step: dict = {}
+        self._k = 0
+
+    def observed(self):
+        return self.state
+
+    def step(self, action: int):
+        a = int(action)
+        predicted, obs, reward, status = model_step(self.model, self.state, a, self.seed,
+                                                    self._k)
+        motion = self.map.motion(a, self.state)
+        if self.model.is_oracle[a]:            # a question: the arm does not move
+            self.last_step = {"motion": "none"}
+            self.state, self._k = predicted, self._k + 1
+            return obs, reward, status
+        expected_obs = obs
+        result = self._move(motion, a)
+        facts, notes = self._facts(result)
+        try:
+            seen = self.map.read_back(self.state, predicted, facts)
+        except ReadBackError as exc:
+            raise WorldStop(f"after {self.model.describe_action(a)}: {exc}") from None
+        seen = np.array(seen, np.int32)
+        obs, reward, status = self._outcome(a, seen)
+        seen[self.model.layout.status] = status
+        if not result.at_rest:
+            notes.append("bodies were still moving when the settling time ran out")
+        self.last_step = {"motion": motion.primitive, "body": motion.body,
+                          "x": motion.x, "fell": dict(result.fell),
+                          "brushed": list(result.brushed), "at_rest": bool(result.at_rest),
+                          "sim_time": round(float(result.sim_time), 4),
+                          "model_predicted": self.model.describe_obs(expected_obs),
+                          "poses": {n: _pose_dict(p) for n, p in result.poses.items()},
+                          "notes": notes}
+        self.state, self._k = seen, self._k + 1
+        return obs, reward, status
+
+    def _move(self, motion, action: int):
+        try:
+            if motion.primitive == "put":
+                return self.arm.put(motion.body, motion.x * self.map.unit)
+            if motion.primitive == "store":
+                return self.arm.store(motion.body)
+            return self.arm.home()
+        except self.arm_errors as exc:
+            raise WorldStop(f"the arm cannot {self.model.describe_action(action)}: "
+                            f"{exc}") from None
+
+    def _facts(self, result) -> tuple[dict[str, Facts], list[str]]:
+        facts, notes, unit = {}, [], self.map.unit
+        for name, pose in result.poses.items():
+            left = pose.left / unit
+            if pose.level >= 0 and abs(left - round(left)) > OFF_GRID:
+                notes.append(f"{name} rests {left:.2f} units from the left edge, between "
+                             "the positions the task knows")
+            facts[name] = Facts(int(pose.level), int(round(left)),
+                                int(result.fell.get(name, -1)))
+        return facts, notes
+
+    def _outcome(self, a: int, seen):
+        """Observation, reward and status of the task, from the state before and the
+        state the world shows (observation noise drawn from the world's own stream)."""
+        interp = self.map.interp
+        ground = self.model.task.ground_actions[a]
+        schema = self.model.task.actions[ground.schema]
+        pre, cur = [int(v) for v in self.state], [int(v) for v in seen]
+        draws = Draws([uniform(self.seed, 1, self._k, j) for j in range(64)])
+        obs = interp.observe(schema, ground, cur, pre, draws)
+        reward, status = interp.outcome(schema, ground, cur, pre)
+        return int(obs), float(reward), int(status)
+
+
+def _pose_dict(pose) -> dict:
+    d = asdict(pose) if hasattr(pose, "__dataclass_fields__") else dict(pose)
+    return {k: (round(v, 5) if isinstance(v, float) else v) for k, v in d.items()}
