@@ -14,27 +14,39 @@ def world_settings(binding, **overrides) -> WorldSettings:
 
 
 def arm_factory(binding, **overrides):
-    """``make_arm(bodies, unit)`` for runtime.physical.PhysicalWorld."""
-    settings = world_settings(binding, **overrides)
+    """``make_arm(bodies, unit)`` for runtime.physical.PhysicalWorld. Unless overridden,
+    the arm reaches as far as the widest tower the bodies could build leans, and storage
+    starts just beyond that, so pictures stay close to the tower."""
 
     def make_arm(bodies, unit: float) -> SimArm:
         specs = [BodySpec(b.name, b.width * unit, b.height * unit, b.shell_mass, b.point_mass,
                           b.point_x * unit, b.point_y * unit, b.fixed) for b in bodies]
         places = [Placement(b.name, b.level, b.x * unit) for b in bodies if b.level >= 0]
+        total, widest = sum(s.width for s in specs), max(s.width for s in specs)
+        near = {"reach": (-total, total + widest), "storage_x": -total - widest / 2}
+        settings = world_settings(binding, **{**near, **overrides})
         return SimArm(BoxWorld(specs, places, settings))
     return make_arm
 
 
 class Frames:
-    """Pictures of the world: one at the start, one after every step."""
+    """Pictures of the world: one at the start, one after every step, all drawn with
+    one view so that the tower stays put from frame to frame."""
 
     def __init__(self, world):
-        from ipu.hardware import draw
-        self.world, self._draw, self.images = world, draw, []
+        self.world, self.shots = world, []
         self.add("start")
 
     def add(self, caption: str) -> None:
-        self.images.append(self._draw(self.world.arm.world.snapshot(), caption))
+        self.shots.append((self.world.arm.world.snapshot(), caption))
+
+    @property
+    def images(self):
+        from ipu.hardware import draw
+        from ipu.hardware.render import fit_view
+        edge = self.world.arm.world.settings.storage_x
+        view = fit_view([b for shot, _ in self.shots for b in shot], edge)
+        return [draw(shot, caption, view=view, storage_x=edge) for shot, caption in self.shots]
 
     def on_step(self, record) -> None:
         fell = record.get("world", {}).get("fell") or {}
