@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 # The reference task end to end: check, plan, simulate, draw, run one trial that keeps
-# what it learnt (outputs in demo-out/).
+# what it learnt, and one trial in the pymunk world, drawn (outputs in demo-out/).
 demo: $(STAMP)
 	mkdir -p demo-out
 	$(BIN)/ipu check tasks/box_stacking.yaml -p boxes=6
@@ -22,6 +22,7 @@ demo: $(STAMP)
 	$(BIN)/ipu simulate demo-out/policy.json --episodes 1000
 	$(BIN)/ipu graph demo-out/policy.json -o demo-out/policy.dot
 	$(BIN)/ipu run demo-out/policy.json --seed 1 --log demo-out/run.jsonl --knowledge demo-out/knowledge.json
+	$(BIN)/ipu run demo-out/policy.json --world pymunk --seed 1 --render demo-out/physics.gif --log demo-out/physics.jsonl
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
