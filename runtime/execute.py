@@ -8,7 +8,9 @@ is not legal in every state the belief holds possible, or when no particle predi
 what was seen. Questions go to a ``User``; a world knows nothing of the graph.
 
 A world has ``step(action) -> (obs, reward, status)`` and ``observed()``, the state it
-now shows (only its observable slots are read). A world that is not the model itself
+now shows (only its observable slots are read); after a step its ``surprise`` may say
+what the model cannot know (bodies still moving), which replans. A world that is not
+the model itself
 (``follows_model = False``: physics, a robot) may surprise the model; it may also stop
 the trial with ``WorldStop`` (an arm that cannot reach, a pose no state describes),
 which ends the trial safely with the reason in ``Trial.stopped``.
@@ -177,7 +179,8 @@ def execute(model, graph, world, user, settings: PGISettings, seed: int = 0,
         if question:
             obs = user.answer(model, a, obs)
         expected = belief.update(a, obs, world.observed(), reanchor)
-        trial.surprises += not expected
+        odd = getattr(world, "surprise", None)        # e.g. bodies still moving when read
+        trial.surprises += (not expected) or odd is not None
         trial.discounted_reward += gamma ** t * reward
         record = {"t": t, "layer": layer, "node": q, "action": model.describe_action(a),
                   "observation": model.describe_obs(obs), "reward": reward,
@@ -191,7 +194,7 @@ def execute(model, graph, world, user, settings: PGISettings, seed: int = 0,
         if status != RUNNING:
             trial.status = status
             break
-        why = _next_node(graph, layer, q, obs, expected)
+        why = _next_node(graph, layer, q, obs, expected) or odd
         if why is None:
             layer, q = _advance(graph, layer, q, obs)
     return trial

@@ -42,6 +42,7 @@ class PhysicalWorld:
         self.arm = make_arm(self.bodies, self.map.unit)
         self.arm_errors = tuple(arm_errors)
         self.last_step: dict = {}
+        self.surprise: str | None = None      # what in the last step the model cannot know
         self._k = 0
 
     def observed(self):
@@ -49,6 +50,7 @@ class PhysicalWorld:
 
     def step(self, action: int):
         a = int(action)
+        self.surprise = None
         predicted, obs, reward, status = model_step(self.model, self.state, a, self.seed,
                                                     self._k)
         motion = self.map.motion(a, self.state)
@@ -68,6 +70,7 @@ class PhysicalWorld:
         seen[self.model.layout.status] = status
         if not result.at_rest:
             notes.append("bodies were still moving when the settling time ran out")
+        self.surprise = "; ".join(notes) or None
         self.last_step = {"motion": motion.primitive, "body": motion.body,
                           "x": motion.x, "fell": dict(result.fell),
                           "brushed": list(result.brushed), "at_rest": bool(result.at_rest),

@@ -191,3 +191,16 @@ def test_a_goal_that_reads_a_hidden_property_never_strands_a_trial():
         assert trial.stopped is None, trial.stopped
         ends.append(trial.status)
     assert set(ends) <= {1, 3} and np.mean(np.array(ends) == 1) > 0.8
+
+
+def test_bodies_still_moving_when_read_are_a_surprise_and_never_a_hang(box_model):
+    model = box_model(boxes=3)
+    graph = plan_pgi(model, SETTINGS).graph
+    state = true_state(model, {"unknown_1": 0, "unknown_2": 1})
+    hurried = arm_factory(model.task.world, settle_budget=0.02)   # far too short to rest
+    world = PhysicalWorld(model, state, 0, hurried, (ArmError,))
+    trial = execute(model, graph, world, TruthfulUser(), SETTINGS, max_steps=4)
+    assert len(trial.steps) <= 4
+    moving = [s for s in trial.steps if not s["world"]["at_rest"]]
+    assert moving and trial.surprises >= len(moving)
+    assert any("still moving" in (s["replanned"] or "") for s in trial.steps[1:])
