@@ -6,7 +6,7 @@ import json
 import sys
 from pathlib import Path
 
-from .commands import add_task_options, compile_checked, load_checked
+from .commands import add_task_options, compile_checked, load_checked, seed
 from .report import EXIT_OK, bad_input
 
 
@@ -26,7 +26,7 @@ def add_agreement(sub) -> None:
                    help="longest random walk that reaches a state (default 8)")
     p.add_argument("--actions", default="", metavar="SCHEMA,...",
                    help="only these action schemas (default: every one but questions)")
-    p.add_argument("--seed", type=int, default=0, metavar="S")
+    p.add_argument("--seed", type=seed, default=0, metavar="S")
     p.add_argument("--pictures", metavar="DIR",
                    help="draw the worst disagreements (before and after) as PNG files here")
     p.add_argument("--worst", type=int, default=6, metavar="K",

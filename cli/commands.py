@@ -33,6 +33,20 @@ def _overrides(pairs: list[str]) -> dict:
     return out
 
 
+MAX_SEED = 2**63 - 1            # seeds become uint64 in the kernels; sums of them int64
+
+
+def seed(text: str) -> int:
+    """An argparse type: an integer seed in 0..2^63-1."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if not 0 <= value <= MAX_SEED:
+        raise argparse.ArgumentTypeError(f"a seed is an integer in 0..{MAX_SEED}, not {text}")
+    return value
+
+
 def add_task_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("task", metavar="TASK", help="task file (YAML)")
     p.add_argument("-p", dest="params", action="append", metavar="K=V", default=[],

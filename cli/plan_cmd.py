@@ -6,12 +6,14 @@ import json
 import time
 from pathlib import Path
 
-from .commands import add_task_options, compile_checked, load_checked
+from .commands import add_task_options, compile_checked, load_checked, seed
 from .progress import planning_progress
 from .report import EXIT_OK, bad_input, print_warnings
 
 SOLVERS = ("pgi", "cpgi", "exact", "random", "greedy")
-BASELINES = ("random", "greedy")
+# Baselines and what they do: no plan, a rule applied at every step.
+BASELINES = {"random": "a uniformly random useful action at every step, as in the thesis",
+             "greedy": "the action of best expected immediate reward for the tracked belief"}
 
 
 class BadPlanInput(Exception):
@@ -30,11 +32,19 @@ def add_plan(sub) -> None:
                        epilog="example: ipu plan tasks/box_stacking.yaml -p boxes=6 -o p.json")
     add_task_options(p)
     p.add_argument("--solver", choices=SOLVERS, default="pgi")
-    p.add_argument("--length", type=int, default=15, metavar="N", help="policy length N")
-    p.add_argument("--width", type=int, default=15, metavar="M", help="nodes per layer M")
-    p.add_argument("--particles", type=int, default=1000, metavar="B")
-    p.add_argument("--iterations", type=int, default=30, metavar="I")
-    p.add_argument("--seed", type=int, default=0, metavar="S")
+    p.add_argument("--length", type=int, default=15, metavar="N",
+                   help="policy length N: layers of the graph (default 15)")
+    p.add_argument("--width", type=int, default=15, metavar="M",
+                   help="policy width M: nodes per layer (default 15)")
+    p.add_argument("--particles", type=int, default=1000, metavar="B",
+                   help="belief particles B; a deterministic task whose prior has at most "
+                   "B states plans on all of them exactly (default 1000)")
+    p.add_argument("--iterations", type=int, default=30, metavar="I",
+                   help="most improvement iterations; planning stops earlier when the "
+                   "value stops rising (default 30)")
+    p.add_argument("--seed", type=seed, default=0, metavar="S",
+                   help="random seed: the same task, settings and seed give the same "
+                   "policy (default 0)")
     p.add_argument("--objective", choices=("constraint", "thesis"), default="constraint",
                    help="cpgi: constraint first with reward to break ties, one objective "
                    "per iteration (default), or the thesis' alternating rule")
@@ -102,6 +112,9 @@ def run_plan(args) -> int:
                "constraint_value": cvalue, "notes": notes}
     if args.json:
         print(json.dumps(summary, indent=2))
+    elif args.solver in BASELINES:
+        print(f"{args.output}: the {args.solver} baseline ({BASELINES[args.solver]}); it has "
+              "no graph and no planned value: ipu simulate runs it")
     else:
         print(f"{args.output}: {args.solver} policy, value {value:.4f} after {iterations} "
               f"iterations ({'converged' if converged else 'not converged'}), planned in "
@@ -129,6 +142,10 @@ def _solve(args, model, settings, progress=None):
                                                     "graph; ipu simulate runs it"]
     result = plan_pgi(model, settings, progress)
     notes = []
+    if args.solver == "pgi" and model.task.constraints:
+        n = len(model.task.constraints)
+        notes.append(f"the task has {n} constraint{'s' * (n != 1)} and pgi plans for reward "
+                     "alone, so they were ignored; plan with --solver cpgi to keep them")
     if result.fell_back:
         notes.append("no policy found that meets every constraint; planned by reward "
                      "instead (the thesis' fallback)")
@@ -199,12 +216,12 @@ def load_policy_model(path, task_override=None):
 def add_simulate(sub) -> None:
     p = sub.add_parser("simulate", help="run a policy many times in the model",
                        description="Run the policy from sampled hidden values; report success "
-                       "rate, actions, discounted reward with a 95%% interval, constraint "
+                       "rate, actions, discounted reward with a 95% interval, constraint "
                        "satisfaction and questions asked.",
                        epilog="example: ipu simulate p.json --episodes 1000 --json")
     p.add_argument("policy", metavar="POLICY")
     p.add_argument("--episodes", type=int, default=1000, metavar="E")
-    p.add_argument("--seed", type=int, default=0, metavar="S")
+    p.add_argument("--seed", type=seed, default=0, metavar="S")
     p.add_argument("--task", metavar="TASK", help="the task file, if it has moved")
     p.add_argument("--json", action="store_true")
     p.set_defaults(run=run_simulate)
@@ -250,13 +267,25 @@ def add_graph(sub) -> None:
 
 def run_graph(args) -> int:
     from ipu.runtime.policy_file import atomic_write_bytes, read_policy
-    from ipu.runtime.render import render_image, to_dot
+    from ipu.runtime.render import NoGraphviz, render_image, to_dot
     doc = read_policy(args.policy)
+    solver = doc["solver"]["name"]
+    if solver in BASELINES:
+        return bad_input(f"{args.policy}: the {solver} baseline has no graph to draw "
+                         f"({BASELINES[solver]})", "plan with --solver pgi for a graph; "
+                         "ipu simulate runs baselines")
     dot = to_dot(doc)
     suffix = Path(args.output).suffix.lower()
     if suffix not in (".dot", ".svg", ".png"):
         return bad_input(f"cannot write '{args.output}'", "use a .dot, .svg or .png file name")
-    data = dot.encode() if suffix == ".dot" else render_image(dot, suffix[1:])
+    try:
+        data = dot.encode() if suffix == ".dot" else render_image(dot, suffix[1:])
+    except NoGraphviz as exc:
+        beside = Path(args.output).with_suffix(".dot")
+        atomic_write_bytes(beside, dot.encode())
+        return bad_input(f"cannot write {args.output}: {exc}; the graph was written as "
+                         f"{beside} instead", "install graphviz (apt-get install graphviz) "
+                         f"or render it yourself: dot -T{suffix[1:]} {beside}")
     atomic_write_bytes(Path(args.output), data)
     print(f"{args.output}: {dot.count(' [label=') - dot.count(' -> ')} nodes drawn")
     return EXIT_OK

@@ -1,7 +1,8 @@
-"""The planning progress bar on stderr (rich): iteration, value, constraint value, elapsed.
+"""Planning progress on stderr: iteration, value, constraint value, elapsed.
 
-Shown only when stderr is a terminal and neither --quiet nor --json is given, so logs
-and pipes get no control characters.
+On a terminal a progress bar (rich); otherwise one plain line per iteration, as tools
+that run for minutes in logs and CI do, so a log never falls silent. --quiet (and
+--json, whose stdout is for machines) shows nothing.
 """
 
 from __future__ import annotations
@@ -13,8 +14,15 @@ import sys
 @contextlib.contextmanager
 def planning_progress(args, iterations: int):
     """Yields ``show(it, value, cvalue, elapsed)`` for plan_pgi, or None."""
-    if args.quiet or args.json or not sys.stderr.isatty():
+    if args.quiet or args.json:
         yield None
+        return
+    if not sys.stderr.isatty():
+        def line(it, value, cvalue, elapsed):
+            extra = f" constraint {cvalue:.3f}" if getattr(args, "solver", "") == "cpgi" else ""
+            print(f"planning: iteration {it}/{iterations} value {value:.4f}{extra} "
+                  f"({elapsed:.1f} s)", file=sys.stderr, flush=True)
+        yield line
         return
     from rich.console import Console
     from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,

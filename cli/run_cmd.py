@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from .plan_cmd import load_policy_model
+from .commands import seed
 from .report import EXIT_OK, bad_input
 
 
@@ -38,7 +39,7 @@ def add_run(sub) -> None:
                    help="after the trial, store what was learnt about hidden static "
                    "properties here (read it with ipu plan --knowledge FILE)")
     p.add_argument("--log", metavar="FILE.jsonl", help="one JSON line per action")
-    p.add_argument("--seed", type=int, default=0, metavar="S")
+    p.add_argument("--seed", type=seed, default=0, metavar="S")
     p.add_argument("--task", metavar="TASK", help="the task file, if it has moved")
     p.add_argument("--json", action="store_true")
     p.set_defaults(run=run_run)
@@ -185,17 +186,33 @@ def _true_state(model, text: str, seed: int):
             raise ValueError(f"--hidden {item}: not NAME=VALUE with a hidden property NAME",
                              "hidden properties: " + ", ".join(names))
         slot = names[name.strip()]
-        obj, prop = model.layout.slots[slot]
-        lo, hi = model.task.objects[obj].domains[prop]
-        try:
-            v = int(value)
-        except ValueError:
-            v = None
-        if v is None or not lo <= v <= hi:
-            raise ValueError(f"--hidden {item}: {name.strip()} takes {lo}..{hi}",
-                             f"e.g. --hidden {name.strip()}={lo}")
-        state[slot] = v
+        state[slot] = _hidden_value(model, slot, name.strip(), value.strip(), item)
     return state
+
+
+def _hidden_value(model, slot: int, name: str, text: str, item: str) -> int:
+    """The slot value of a --hidden item: an integer in the domain, an enum value's
+    name, or true/false."""
+    obj, prop = model.layout.slots[slot]
+    decl = model.task.objects[obj]
+    ty = model.task.types[decl.type_name].prop(prop).ty
+    lo, hi = decl.domains[prop]
+    words = {}
+    if ty.kind == "enum":
+        words = {v: i for i, v in enumerate(model.task.enums[ty.name])}
+    elif ty.kind == "bool":
+        words = {"false": 0, "true": 1}
+    if text in words:
+        return words[text]
+    try:
+        v = int(text)
+    except ValueError:
+        v = None
+    if v is None or not lo <= v <= hi:
+        takes = ", ".join(words) if words else f"{lo}..{hi}"
+        raise ValueError(f"--hidden {item}: {name} takes {takes}",
+                         f"e.g. --hidden {name}={next(iter(words), lo)}")
+    return v
 
 
 def _replan_settings(doc, settings_type):

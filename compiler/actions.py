@@ -46,6 +46,11 @@ def _action(head, body, typer: Typer) -> ir.ActionSchema:
     ctx = effect_ctx(f"an effect of {sig.name}", names)
     effects = EffectTyper(typer).block(body.do, ctx, span)
     oracle = _oracle(body, typer, ctx, sig.name, span) if body.oracle is not None else None
+    if oracle is not None and body.observe is not None:
+        first = next(iter(body.observe))
+        raise CheckError(f"{sig.name} is a question: what it observes is the answer, so its "
+                         "observe: would never be used", text.span_of(first, span),
+                         "remove observe:, or make it an ordinary action without oracle:")
     observe = None
     if body.observe is not None:
         observe = channels(body.observe, typer, replace(ctx, where=f"an observation of {sig.name}"))

@@ -67,6 +67,7 @@ def check_task(spec, options: CheckOptions | None = None) -> ir.TaskIR:
     diag.raise_if_any()
     _type_all_derived(sym, typer, diag)
     actions = declare_actions(spec, typer, diag)
+    _check_legality_is_seen(actions, sym, diag)
     rounds, settle = declare_settle(spec, typer, actions, diag)
     default_obs = _default_observe(spec, typer, diag)
     goal, risk, rewards = _outcomes(spec, typer, diag)
@@ -364,6 +365,35 @@ def _scope(c, typer: Typer, name):
         return "window", (lo, hi)
     raise ConstraintError(f"unknown scope '{word}' for constraint '{name}'",
                           text.span_of(raw, c.span), "use always, end or `t in a..b`")
+
+
+def _check_legality_is_seen(actions, sym, diag) -> None:
+    """A precondition the robot cannot evaluate is a model no robot can follow: the
+    executor must know which actions it may take."""
+    for schema in actions.values():
+        hidden = _hidden_read(schema.when, sym) if schema.when is not None else None
+        if hidden is not None:
+            diag.error(CheckError(
+                f"the precondition of {schema.name} reads {hidden.prop}, a hidden property: "
+                "the robot cannot know whether the action is legal", hidden.span,
+                "a precondition may read only what the robot sees; put the hidden part in "
+                "the effects (`if ...`) or make the property observable"))
+
+
+def _hidden_read(expr, sym):
+    """The first read of a hidden or unobservable property in expr (derived bodies
+    included), or None."""
+    if isinstance(expr, ir.Prop) and expr.state:
+        if sym.types[expr.type_name].prop(expr.prop).observability != "observable":
+            return expr
+    if isinstance(expr, ir.Call):
+        inner = _hidden_read(sym.derived[expr.name].body, sym)
+        return None if inner is None else replace(inner, span=expr.span)
+    for c in children(expr):
+        found = _hidden_read(c, sym)
+        if found is not None:
+            return found
+    return None
 
 
 def _reads_dynamic(expr, sym) -> bool:

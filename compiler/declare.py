@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass
 
 from ipu.dsl import ast
@@ -49,10 +51,30 @@ def _declare_param(name, entry, earlier, overrides) -> ir.Param:
     else:
         node = text.expression(default, getattr(entry, "span", None))
         value = _param_value(typer, node, ty, values, name)
+    span = overrides.get(name, (None, None))[1] or text.span_of(default, text.span_of(name))
+    if ty == FLOAT:
+        _check_workable(name, float(value), span)
     if rng is not None:
         _check_range(name, value, ty, rng, typer, overrides.get(name, (None, None))[1] or
                      text.span_of(default, text.span_of(rng)))
     return ir.Param(name, ty, value, doc or "", text.span_of(name))
+
+
+# Float parameters feed rewards, probabilities and discounts. Beyond these magnitudes
+# sums of discounted rewards overflow, and subnormal probabilities slow every floating
+# point operation of planning by orders of magnitude; no real task needs either.
+WORKABLE = (1e-12, 1e12)
+
+
+def _check_workable(name: str, value: float, span) -> None:
+    lo, hi = WORKABLE
+    if not math.isfinite(value):
+        raise ParameterError(f"parameter '{name}' = {value} is not a finite number", span,
+                             "give a finite number, e.g. -p {name}=1.5".replace("{name}", name))
+    if value != 0 and not lo <= abs(value) <= hi:
+        raise ParameterError(f"parameter '{name}' = {value:g} is outside the numbers planning "
+                             f"works with: 0, or a magnitude from {lo:g} to {hi:g}", span,
+                             "rewards, costs and probabilities of real tasks fit in that range")
 
 
 def _param_fields(entry):

@@ -165,6 +165,9 @@ def save(frames: Sequence[Image.Image], path: str | os.PathLike) -> Path:
                        duration=FRAME_MS, loop=0)
         else:
             contact_sheet(frames).save(tmp, format="PNG")
+        umask = os.umask(0)              # mkstemp makes 0600; a picture is for anyone
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
     except BaseException:
         os.unlink(tmp)

@@ -51,12 +51,15 @@ def _succ(layer: int, g: dict):
     return 0 if g["periodic"] else None
 
 
+class NoGraphviz(Exception):
+    """Graphviz's `dot` is not on the PATH."""
+
+
 def render_image(dot_text: str, fmt: str) -> bytes:
-    """SVG or PNG through Graphviz's `dot`, when it is installed."""
+    """SVG or PNG through Graphviz's `dot`, when it is installed (else NoGraphviz)."""
     exe = shutil.which("dot")
     if exe is None:
-        raise FileNotFoundError("Graphviz's `dot` is not installed; write a .dot file, or "
-                                "install graphviz (apt-get install graphviz)")
+        raise NoGraphviz("Graphviz's `dot` is not installed")
     done = subprocess.run([exe, f"-T{fmt}"], input=dot_text.encode(), capture_output=True,
                           check=False, timeout=120)
     if done.returncode != 0:
