@@ -15,17 +15,26 @@ def support_size(model) -> int:
 def initial_particles(model, n: int, seed: int, exact: bool = True):
     """(states int32[k, S], weights float64[k]) summing to 1.
 
-    When the task is deterministic and its prior has at most ``n`` states, every one of
-    them with its exact probability: planning then sees the true initial belief instead
-    of a sample of it (with 1000 samples of 32 coin configurations, a policy fitted to
-    the sample loses about 1% against the true prior). Otherwise ``n`` samples of
-    weight 1/n.
+    When the prior has at most ``n`` states, every one of them with its exact
+    probability: planning then sees the true initial belief instead of a sample of it
+    (with 1000 samples of 32 coin configurations, a policy fitted to the sample loses
+    about 1% against the true prior; 1000 samples of a uniform prior over three values
+    gave 0.302/0.330/0.368). A deterministic task needs each state once; a stochastic
+    one gets ``n // k`` copies of each of the k states, sharing its probability, so that
+    each copy meets its own random numbers (streams are per particle). Otherwise ``n``
+    samples of weight 1/n.
     """
-    if exact and model.n_uniforms == 0 and support_size(model) <= n:
+    size = support_size(model) if exact else n + 1
+    if size <= n:
         support = initial_support(*model.prior_tables(), model.sample_initial(1, seed)[0])
         states = np.array([s for s, _ in support], np.int32)
         weights = np.array([p for _, p in support])
-        return states, weights / weights.sum()
+        weights = weights / weights.sum()
+        if model.n_uniforms == 0:
+            return states, weights
+        copies = n // len(support)
+        return (np.ascontiguousarray(np.repeat(states, copies, axis=0)),
+                np.repeat(weights / copies, copies))
     return model.sample_initial(n, seed), np.full(n, 1.0 / n)
 
 
