@@ -77,6 +77,7 @@ def _settings(args):
 
 
 def run_plan(args) -> int:
+    from ipu.runtime.evaluation import interval_text
     from ipu.runtime.pgi import SettingsError
     from ipu.runtime.knowledge import apply_knowledge, read_knowledge
     spec, task = load_checked(args)
@@ -95,8 +96,8 @@ def run_plan(args) -> int:
     start = time.perf_counter()
     try:
         with planning_progress(args, settings.iterations) as progress:
-            graph, value, cvalue, iterations, converged, notes = _solve(args, model,
-                                                                        settings, progress)
+            graph, value, cvalue, iterations, converged, notes, honest = _solve(
+                args, model, settings, progress)
     except BadPlanInput as exc:
         return bad_input(*exc.args)
     except SettingsError as exc:
@@ -104,21 +105,31 @@ def run_plan(args) -> int:
     plan_s = time.perf_counter() - start
     doc = _document(args, model, task, settings, graph, value, cvalue, iterations,
                     converged, notes, knowledge)
+    if honest is not None:
+        doc["value_estimate"] = honest.as_dict()
     from ipu.runtime.policy_file import write_policy
     write_policy(args.output, doc)
     summary = {"solver": args.solver, "value": value, "iterations": iterations,
                "converged": converged, "plan_s": round(plan_s, 3),
                "compile_s": round(model.compile_s, 3), "policy": args.output,
-               "constraint_value": cvalue, "notes": notes}
+               "constraint_value": cvalue, "notes": notes,
+               "value_stderr": honest.stderr if honest else None,
+               "value_method": honest.method if honest else None,
+               "fitted_value": honest.fitted if honest else None,
+               "constraint_rate": honest.constraint_rate if honest else None}
     if args.json:
         print(json.dumps(summary, indent=2))
     elif args.solver in BASELINES:
         print(f"{args.output}: the {args.solver} baseline ({BASELINES[args.solver]}); it has "
               "no graph and no planned value: ipu simulate runs it")
     else:
-        print(f"{args.output}: {args.solver} policy, value {value:.4f} after {iterations} "
+        shown = interval_text(honest) if honest else f"{value:.4f}"
+        print(f"{args.output}: {args.solver} policy, value {shown} after {iterations} "
               f"iterations ({'converged' if converged else 'not converged'}), planned in "
               f"{plan_s:.2f} s (compile {model.compile_s:.2f} s)")
+        if honest and honest.method != "exact":
+            print(f"  diagnostic: the search measured {honest.fitted:.4f} on the particles "
+                  "and random numbers it fitted")
         for note in notes:
             print(f"  note: {note}")
     return EXIT_OK
@@ -126,20 +137,21 @@ def run_plan(args) -> int:
 
 def _solve(args, model, settings, progress=None):
     from ipu.runtime.exact import ExactSolver, NotDeterministic, exact_graph
+    from ipu.runtime.evaluation import plan_value
     from ipu.runtime.pgi import plan_pgi
     if args.solver == "exact":
         try:
             result = ExactSolver(model).solve()
         except NotDeterministic as exc:
             raise BadPlanInput(str(exc), "use --solver pgi for stochastic tasks") from None
-        return exact_graph(result, model), result.value, None, 1, True, []
+        return exact_graph(result, model), result.value, None, 1, True, [], None
     if args.solver in BASELINES:
         from ipu.runtime.graph import PolicyGraph
         import numpy as np
         empty = PolicyGraph(np.zeros((1, 1), np.int32), np.zeros((1, 1, model.n_obs), np.int32),
                             np.zeros((1, 1)), np.zeros((1, 1)))
         return empty, float("nan"), None, 0, True, [f"the {args.solver} baseline has no "
-                                                    "graph; ipu simulate runs it"]
+                                                    "graph; ipu simulate runs it"], None
     result = plan_pgi(model, settings, progress)
     notes = []
     if args.solver == "pgi" and model.task.constraints:
@@ -151,8 +163,10 @@ def _solve(args, model, settings, progress=None):
                      "instead (the thesis' fallback)")
     if result.evaluation == "exact":
         notes.append("node values computed exactly over the task's flat model")
+    honest = plan_value(model, result, settings)
     cvalue = result.constraint_value if args.solver == "cpgi" else None
-    return result.graph, result.value, cvalue, result.iterations, result.converged, notes
+    return (result.graph, honest.value, cvalue, result.iterations, result.converged, notes,
+            honest)
 
 
 

@@ -105,3 +105,23 @@ def test_unworkable_numbers_are_refused_naming_the_parameter(tmp_path, capsys, t
     err = capsys.readouterr().err
     assert param.split("=")[0] in err and "internal error" not in err
     assert not (tmp_path / "p.json").exists()
+
+
+def test_a_stochastic_plan_reports_a_value_its_policy_earns(tmp_path, capsys):
+    # cups: whatever the noisy looks say, a policy can do no better than lifting the
+    # cups in turn: 10·(1 + 0.9 + 0.81)/3. The search's own figure is measured on the
+    # noise it fitted; the reported one on fresh episodes, with its standard error.
+    out = tmp_path / "cups.json"
+    assert main(["plan", "tests/runtime/tasks/cups.yaml", "--evaluation", "rollout",
+                 "--length", "6", "--width", "4", "--particles", "300", "--iterations", "6",
+                 "--json", "-o", str(out)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    optimum = 10 * (1 + 0.9 + 0.81) / 3
+    assert summary["value_method"] == "fresh episodes" and summary["value_stderr"] > 0
+    assert summary["value"] <= optimum + 3 * summary["value_stderr"]
+    assert "fitted_value" in summary
+    assert main(["simulate", str(out), "--episodes", "2000", "--json"]) == 0
+    simulated = json.loads(capsys.readouterr().out)
+    spread = 3 * (summary["value_stderr"] ** 2 + (simulated["ci95_discounted_reward"] / 1.96)
+                  ** 2) ** 0.5
+    assert abs(summary["value"] - simulated["mean_discounted_reward"]) <= spread
