@@ -136,15 +136,17 @@ def run_plan(args) -> int:
 
 
 def _solve(args, model, settings, progress=None):
-    from ipu.runtime.exact import ExactSolver, NotDeterministic, exact_graph
+    from ipu.runtime.exact import ExactRefused, exact_graph, solve_exact
     from ipu.runtime.evaluation import plan_value
     from ipu.runtime.pgi import plan_pgi
     if args.solver == "exact":
         try:
-            result = ExactSolver(model).solve()
-        except NotDeterministic as exc:
-            raise BadPlanInput(str(exc), "use --solver pgi for stochastic tasks") from None
-        return exact_graph(result, model), result.value, None, 1, True, [], None
+            result = solve_exact(model)
+            graph = exact_graph(result, model)
+        except ExactRefused as exc:
+            raise BadPlanInput(str(exc), exc.hint) from None
+        notes = [f"the exact optimum over {result.beliefs:,} beliefs"]
+        return graph, result.value, None, 1, True, notes, None
     if args.solver in BASELINES:
         from ipu.runtime.graph import PolicyGraph
         import numpy as np
@@ -205,8 +207,9 @@ def _param_text(p, task) -> str:
 # ---------------------------------------------------------------- policy → model
 
 
-def load_policy_model(path, task_override=None):
-    """Read a policy file and rebuild its task's Model; refuse a hash mismatch."""
+def load_policy_model(path, task_override=None, prefs_override=None):
+    """Read a policy file and rebuild its task's Model; refuse a hash mismatch. The task
+    and preference files are found where the policy says, unless given again (moved)."""
     from argparse import Namespace
 
     from ipu.runtime.knowledge import apply_knowledge, knowledge_from_json
@@ -214,7 +217,8 @@ def load_policy_model(path, task_override=None):
     doc = read_policy(path)
     settings = doc["solver"]["settings"]
     task_path = task_override or doc["task"]["path"]
-    ns = Namespace(task=task_path, prefs=settings.get("prefs"), max_actions=100_000,
+    ns = Namespace(task=task_path, prefs=prefs_override or settings.get("prefs"),
+                   max_actions=100_000,
                    params=[f"{k}={v}" for k, v in doc["task"]["params"].items()])
     _, task = load_checked(ns)
     model = compile_checked(ns, task)
@@ -237,6 +241,7 @@ def add_simulate(sub) -> None:
     p.add_argument("--episodes", type=int, default=1000, metavar="E")
     p.add_argument("--seed", type=seed, default=0, metavar="S")
     p.add_argument("--task", metavar="TASK", help="the task file, if it has moved")
+    p.add_argument("--prefs", metavar="FILE", help="the preference file, if it has moved")
     p.add_argument("--json", action="store_true")
     p.set_defaults(run=run_simulate)
 
@@ -246,7 +251,7 @@ def run_simulate(args) -> int:
     from ipu.runtime.simulate import simulate_graph
     if args.episodes < 1:
         return bad_input(f"--episodes must be at least 1, not {args.episodes}", "e.g. --episodes 1000")
-    doc, graph, model = load_policy_model(args.policy, args.task)
+    doc, graph, model = load_policy_model(args.policy, args.task, args.prefs)
     if doc["solver"]["name"] == "random":
         stats = simulate_random(model, args.episodes, args.seed,
                                 max_steps=model.horizon or 100_000)

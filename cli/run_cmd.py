@@ -41,17 +41,19 @@ def add_run(sub) -> None:
     p.add_argument("--log", metavar="FILE.jsonl", help="one JSON line per action")
     p.add_argument("--seed", type=seed, default=0, metavar="S")
     p.add_argument("--task", metavar="TASK", help="the task file, if it has moved")
+    p.add_argument("--prefs", metavar="FILE", help="the preference file, if it has moved")
     p.add_argument("--json", action="store_true")
     p.set_defaults(run=run_run)
 
 
 def run_run(args) -> int:
     from ipu.runtime.execute import ModelWorld, execute
-    from ipu.runtime.knowledge import read_knowledge, static_hidden_slots, write_knowledge
+    from ipu.runtime.knowledge import (PHYSICAL_DOUBT, read_knowledge, static_hidden_slots,
+                                       with_doubt, write_knowledge)
     from ipu.runtime.pgi import PGISettings, SettingsError
     from ipu.runtime.policy_file import atomic_write_bytes
     from ipu.runtime.tracking import ImpossibleHistory
-    doc, graph, model = load_policy_model(args.policy, args.task)
+    doc, graph, model = load_policy_model(args.policy, args.task, args.prefs)
     if doc["solver"]["name"] in ("random", "greedy"):
         return bad_input(f"{args.policy}: the {doc['solver']['name']} baseline has no graph to "
                     "run", "ipu simulate runs baselines; plan with --solver pgi to run")
@@ -81,8 +83,10 @@ def run_run(args) -> int:
         lines = "".join(json.dumps(step, sort_keys=True) + "\n" for step in trial.steps)
         atomic_write_bytes(Path(args.log), lines.encode("utf-8"))
     if args.knowledge and (trial.status != 0 or trial.stopped):
-        slots = static_hidden_slots(model)
-        write_knowledge(args.knowledge, model, trial.belief.marginals(slots), trials + 1)
+        learnt = trial.belief.marginals(static_hidden_slots(model))
+        if not world.follows_model:
+            learnt = with_doubt(model, learnt, PHYSICAL_DOUBT)
+        write_knowledge(args.knowledge, model, learnt, trials + 1)
     if frames is not None:
         frames.save(args.render)
     if trial.stopped:

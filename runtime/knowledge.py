@@ -42,6 +42,24 @@ def knowledge_document(model, marginals: dict, trials: int) -> dict:
                           for name, dist in sorted(marginals.items())}}
 
 
+# What a trial in a physical world learnt is held with this much doubt: physics can
+# mislead the model without a surprise (a fall the shell caused, explained by the
+# other coin), and knowledge held as certain would make later trials impossible.
+PHYSICAL_DOUBT = 0.05
+
+
+def with_doubt(model, marginals: dict, share: float) -> dict:
+    """Each marginal mixed with the uniform distribution over its property's domain."""
+    slot_of = {name: i for i, name in enumerate(model.layout.names)}
+    out = {}
+    for name, dist in marginals.items():
+        obj, prop = model.layout.slots[slot_of[name]]
+        lo, hi = model.task.objects[obj].domains[prop]
+        even = share / (hi - lo + 1)
+        out[name] = {v: (1 - share) * dist.get(v, 0.0) + even for v in range(lo, hi + 1)}
+    return out
+
+
 def write_knowledge(path, model, marginals: dict, trials: int) -> None:
     text = json.dumps(knowledge_document(model, marginals, trials), indent=1, sort_keys=True)
     atomic_write_bytes(Path(path), (text + "\n").encode("utf-8"))

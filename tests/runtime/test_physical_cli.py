@@ -26,10 +26,10 @@ def plan(tmp_path, task=TASK, name="p.json"):
 
 def test_a_pymunk_trial_completes_and_draws_every_step(tmp_path, capsys):
     policy = plan(tmp_path)
-    gif, log = tmp_path / "run.gif", tmp_path / "run.jsonl"
+    gif, log, kept = tmp_path / "run.gif", tmp_path / "run.jsonl", tmp_path / "k.json"
     capsys.readouterr()
     assert main(["run", str(policy), "--world", "pymunk", "--render", str(gif),
-                 "--log", str(log), "--json", "--seed", "2"]) == 0
+                 "--log", str(log), "--json", "--seed", "2", "--knowledge", str(kept)]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["success"] and out["world"] == "pymunk" and out["status"] == "goal"
     steps = [json.loads(line) for line in log.read_text().splitlines()]
@@ -37,6 +37,9 @@ def test_a_pymunk_trial_completes_and_draws_every_step(tmp_path, capsys):
     assert all(set(s["world"]["poses"]) == {"base", "unknown_1", "unknown_2"} for s in steps)
     with Image.open(gif) as im:
         assert im.n_frames == out["actions"] + 1          # the start, then every step
+    # what physics taught is kept with doubt: no value becomes impossible
+    marginals = json.loads(kept.read_text())["marginals"]
+    assert all(p >= 0.02 for dist in marginals.values() for p in dist.values())
 
 
 def test_a_png_render_is_one_sheet(tmp_path):
