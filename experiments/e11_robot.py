@@ -510,7 +510,7 @@ def chart(summaries: list[dict], path: Path) -> None:
     ax.set_ylabel("tower completed (%)")
     ax.set_ylim(0, 110)
     n = by[(0, 0.01)]["trials"]
-    ax.set_title(f"E11: success by blue level, model vs pymunk ({n} trials, 95% Wilson)")
+    ax.set_title(f"E11: tower completed by blue level ({n} trials, 95% Wilson)", fontsize=11)
     ax.legend(loc="lower left", fontsize=8)
     fig.tight_layout()
     fig.savefig(path)
