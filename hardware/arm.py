@@ -154,11 +154,18 @@ class SimArm:
 
     def _finish(self, command: str, body: str, start_steps: int, brushed: list[str],
                 put_level: int | None = None) -> ArmResult:
-        """Settle, put fallen bodies back, and report."""
+        """Settle, put fallen bodies back, and report. Taking a fallen body away can leave
+        another one unsupported (lying on it), so settling and tidying repeat until
+        nothing more is put back (bounded: each round stores at least one body)."""
         world = self.world
-        settled = world.settle()
         marked = world.marked
-        fallen = world.tidy()
+        settled, fallen = world.settle(), {}
+        for _ in range(len(world.names)):
+            more = world.tidy()
+            if not more:
+                break
+            fallen.update({k: v for k, v in more.items() if k not in fallen})
+            settled = world.settle()
         fell = {name: marked[name] for name in brushed}
         for name, level in fallen.items():
             if name == body and put_level is not None:

@@ -204,3 +204,20 @@ def test_bodies_still_moving_when_read_are_a_surprise_and_never_a_hang(box_model
     moving = [s for s in trial.steps if not s["world"]["at_rest"]]
     assert moving and trial.surprises >= len(moving)
     assert any("still moving" in (s["replanned"] or "") for s in trial.steps[1:])
+
+
+def test_a_box_left_lying_on_a_fallen_box_falls_too(box_model):
+    # Found by E12: the put box tips onto boxes that fall; once they are put back in
+    # storage it hangs in the air until the world settles again. It must be counted.
+    model = box_model(boxes=6)
+    state = model.sample_initial(1, 0)[0].copy()
+    names = model.layout.names
+    for box, values in {"unknown_5": (1, 0, 0), "unknown_2": (2, -1, 1),
+                        "unknown_3": (3, -1, 1), "unknown_4": (4, -2, 1),
+                        "unknown_1": (-1, 0, 0)}.items():
+        for prop, v in zip(("level", "x", "coin"), values):
+            state[names.index(f"{box}.{prop}")] = v
+    world = pymunk(model, state)
+    obs, _, _ = world.step(model.action_names.index("place(unknown_1, -1)"))
+    assert model.describe_obs(obs) == "fallen=4"
+    assert world.observed()[names.index("unknown_1.level")] == -1
