@@ -37,7 +37,7 @@ def add_agreement(sub) -> None:
 
 def run_agreement(args) -> int:
     from ipu.hardware import ArmError
-    from ipu.runtime.agreement import measure, random_states
+    from ipu.runtime.agreement import distinct, measure, random_states
 
     from .pymunk_world import arm_factory
     _, task = load_checked(args)
@@ -54,7 +54,7 @@ def run_agreement(args) -> int:
     if args.pictures and not Path(args.pictures).is_dir():
         return bad_input(f"--pictures {args.pictures}: not a folder", "create it first")
     model = compile_checked(args, task)
-    states = random_states(model, args.states, args.seed, args.walk, schemas)
+    states = distinct(model, random_states(model, args.states, args.seed, args.walk, schemas))
     result = measure(model, arm_factory(task.world), states, args.seed, schemas, (ArmError,))
     summary = _summary(model, result, args)
     if args.pictures:
@@ -71,7 +71,7 @@ def _summary(model, result, args) -> dict:
                  for (m, w), n in sorted(result.confusion(model).items())]
     same_obs = sum(c.world_obs == c.model_obs for c in result.cases)
     n = len(result.cases)
-    return {"task": model.task.name, "states": args.states, "cases": n,
+    return {"task": model.task.name, "draws": args.states, "states": result.states, "cases": n,
             "agree": sum(c.agrees for c in result.cases), "share": round(result.share, 6),
             "same_observation": same_obs,
             "stopped": sum(c.stopped is not None for c in result.cases),
@@ -79,7 +79,8 @@ def _summary(model, result, args) -> dict:
 
 
 def _print(summary) -> None:
-    print(f"{summary['task']}: {summary['cases']} actions in {summary['states']} states; "
+    print(f"{summary['task']}: {summary['cases']} actions in {summary['states']} distinct states "
+          f"({summary['draws']} drawn); "
           f"model and world agree in {summary['agree']} ({100 * summary['share']:.1f}%), "
           f"same observation in {summary['same_observation']}, world stopped in "
           f"{summary['stopped']}")

@@ -36,6 +36,7 @@ class Case:
 @dataclass
 class Agreement:
     cases: list[Case] = field(default_factory=list)
+    states: int = 0
 
     @property
     def share(self) -> float:
@@ -72,6 +73,20 @@ def random_states(model, n: int, seed: int, max_walk: int, schemas=None):
     return out
 
 
+def distinct(model, states) -> list:
+    """The states once each, first occurrence kept; the step counter is ignored (the same
+    situation reached after more steps is the same situation for the world)."""
+    seen, out = set(), []
+    for s in states:
+        key = s.copy()
+        key[model.layout.t] = 0
+        key = key.tobytes()
+        if key not in seen:
+            seen.add(key)
+            out.append(s)
+    return out
+
+
 def legal_actions(model, state, schemas=None) -> list[int]:
     acts = model.task.ground_actions
     return [a for a in range(model.n_actions)
@@ -87,6 +102,7 @@ def measure(model, make_arm, states, seed: int = 0, schemas=None, arm_errors=(),
     observable = np.ones(model.state_size, bool)
     observable[model.hidden_slots] = False
     for s in states:
+        result.states += 1
         for a in legal_actions(model, s, schemas):
             case = _one(model, make_arm, s, a, seed, arm_errors, observable)
             result.cases.append(case)
