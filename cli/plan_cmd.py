@@ -26,8 +26,8 @@ class BadPlanInput(Exception):
 def add_plan(sub) -> None:
     p = sub.add_parser("plan", help="plan a policy graph and write a policy file",
                        description="Plan offline with policy graph improvement (pgi), its "
-                       "constrained variant (cpgi), the exact solver for small deterministic "
-                       "tasks (exact), or a baseline: the thesis' random useful-action "
+                       "constrained variant (cpgi), the exact solver for small tasks (exact: "
+                       "deterministic ones, or stochastic ones with a horizon), or a baseline: the thesis' random useful-action "
                        "policy (random) or greedy one-step with belief tracking (greedy).",
                        epilog="example: ipu plan tasks/box_stacking.yaml -p boxes=6 -o p.json")
     add_task_options(p)
@@ -114,7 +114,8 @@ def run_plan(args) -> int:
                "compile_s": round(model.compile_s, 3), "policy": args.output,
                "constraint_value": cvalue, "notes": notes,
                "value_stderr": honest.stderr if honest else None,
-               "value_method": honest.method if honest else None,
+               "value_method": honest.method if honest else
+               ("exact" if args.solver == "exact" else None),
                "fitted_value": honest.fitted if honest else None,
                "constraint_rate": honest.constraint_rate if honest else None}
     if args.json:

@@ -157,10 +157,13 @@ def _counters(spec, typer: Typer, diag):
         if spec.horizon is not None:
             horizon = typer.constant(text.expression(spec.horizon, spec.span),
                                      replace(ctx, where="the horizon"), INT, "the horizon")
-            if not 1 <= horizon <= MAX_COUNTER:
-                raise DomainError(f"the horizon must be in 1..{MAX_COUNTER:,}, not {horizon:,}",
+            if not 0 <= horizon <= MAX_COUNTER:
+                raise DomainError(f"the horizon must be in 0..{MAX_COUNTER:,}, not {horizon:,}",
                                   text.span_of(spec.horizon, spec.span),
-                                  "the horizon is the most actions of one trial")
+                                  "the horizon is the most actions of one trial; 0 for none")
+            # 0 is no horizon, so a parameter can choose between a limit and none
+            # (tasks/tiger.yaml keeps its infinite default and takes -p horizon=H).
+            horizon = horizon or None
         raw = spec.discount if spec.discount is not None else 1.0
         discount = float(typer.constant(text.expression(raw, spec.span),
                                         replace(ctx, where="the discount"), FLOAT,

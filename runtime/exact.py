@@ -4,7 +4,8 @@ When every transition and observation is a function of the full state (box stack
 with a truthful user), a belief is just the set of initial configurations still
 consistent with what was seen, each state moving deterministically. The optimal
 expected discounted reward is then a finite search over (belief, time), memoised on
-the belief's states. It certifies PGI on small tasks.
+the belief's states. It certifies PGI on small tasks. Tasks whose steps draw random
+numbers go to runtime/exact_stochastic.py instead; `solve_exact` picks the solver.
 """
 
 from __future__ import annotations
@@ -19,12 +20,26 @@ class NotDeterministic(ValueError):
     pass
 
 
+class ExactRefused(ValueError):
+    """A task the exact solver will not take; ``hint`` says what to do instead."""
+
+    def __init__(self, message: str, hint: str | None = None):
+        super().__init__(message)
+        self.hint = hint
+
+
+class TooBig(ExactRefused, MemoryError):
+    """Past a size limit (a MemoryError too, for callers that caught that before)."""
+
+
 @dataclass
 class ExactResult:
     value: float
     policy: dict = field(repr=False)         # belief key -> (action, {obs: child key})
     root: tuple = ()
     beliefs: int = 0
+    values: dict = field(default_factory=dict, repr=False)    # belief key -> its value
+    chances: dict = field(default_factory=dict, repr=False)   # belief key -> {obs: P(obs)}
 
 
 def slot_choices(prior_values, prior_cum, prior_len) -> list[list[tuple[int, float]]]:
@@ -70,24 +85,27 @@ class ExactSolver:
         total = sum(p for _, p in support)
         belief = tuple(sorted((s.tobytes(), p / total) for s, p in support))
         value = self.value(belief)
-        policy = {key: (a, kids) for key, (v, a, kids) in self.memo.items()}
-        return ExactResult(value, policy, belief, len(self.memo))
+        policy = {key: (a, kids) for key, (v, a, kids, _) in self.memo.items()}
+        return ExactResult(value, policy, belief, len(self.memo),
+                           {key: v for key, (v, *_) in self.memo.items()},
+                           {key: chances for key, (*_, chances) in self.memo.items()})
 
     def value(self, belief) -> float:
         hit = self.memo.get(belief)
         if hit is not None:
             return hit[0]
         if len(self.memo) >= self.max_beliefs:
-            raise MemoryError(f"more than {self.max_beliefs:,} beliefs; the task is too big "
-                              "for the exact solver")
+            raise TooBig(f"more than {self.max_beliefs:,} beliefs; the task is too big "
+                         "for the exact solver", "make the task smaller, or plan with "
+                         "--solver pgi")
         states = [(np.frombuffer(b, np.int32), p) for b, p in belief]
-        best = (0.0, -1, {})
+        best = (0.0, -1, {}, {})
         for a in range(self.m.n_actions):
             if not all(self.k.legal(s, a) for s, _ in states):
                 continue
-            q, kids = self._q(states, a)
+            q, kids, chances = self._q(states, a)
             if best[1] < 0 or q > best[0] + 1e-12:
-                best = (q, a, kids)
+                best = (q, a, kids, chances)
         self.memo[belief] = best
         return best[0]
 
@@ -101,13 +119,22 @@ class ExactSolver:
             q += p * r
             if status == 0:
                 groups.setdefault(int(obs), []).append((self._out.tobytes(), p))
-        kids = {}
+        kids, chances = {}, {}
         for obs, members in groups.items():
             mass = sum(p for _, p in members)
             child = tuple(sorted((b, p / mass) for b, p in members))
             q += self.gamma * mass * self.value(child)
-            kids[obs] = child
-        return q, kids
+            kids[obs], chances[obs] = child, mass
+        return q, kids, chances
+
+
+def solve_exact(model) -> ExactResult:
+    """The optimal policy: memoised search for a deterministic task, else the layered
+    search over enumerated outcomes (which needs a horizon)."""
+    if not model.n_uniforms:
+        return ExactSolver(model).solve()
+    from .exact_stochastic import StochasticExactSolver
+    return StochasticExactSolver(model).solve()
 
 
 def exact_graph(result: ExactResult, model, max_width: int = 10_000):
@@ -127,15 +154,25 @@ def exact_graph(result: ExactResult, model, max_width: int = 10_000):
         layers.append(following)
     width = max(len(layer) for layer in layers)
     if width > max_width:
-        raise MemoryError(f"the optimal policy has {width} beliefs at one time step")
+        raise TooBig(f"the optimal policy has {width:,} beliefs at one time step, more "
+                     f"than a graph of width {max_width:,}", "make the task smaller, or "
+                     "plan with --solver pgi")
     N = len(layers)
     action = np.zeros((N, width), np.int32)
     nxt = np.zeros((N, width, model.n_obs), np.int32)
+    value, reach = np.zeros((N, width)), np.zeros((N, width))
+    reach[0, 0] = 1.0
     for t, layer in enumerate(layers):
         index_next = {key: i for i, key in enumerate(layers[t + 1])} if t + 1 < N else {}
         for i, key in enumerate(layer):
             a, kids = result.policy[key]
             action[t, i] = max(a, 0)
+            value[t, i] = result.values.get(key, 0.0)
+            chances = result.chances.get(key, {})
             for obs, child in kids.items():
-                nxt[t, i, obs] = index_next.get(child, 0)
-    return PolicyGraph(action, nxt, np.zeros((N, width)), np.zeros((N, width)), False)
+                nxt[t, i, obs] = j = index_next.get(child, 0)
+                if child in index_next:
+                    # as PGI's reach: the discounted chance of visiting the node, which
+                    # the executor needs to be positive to follow an edge without replanning
+                    reach[t + 1, j] += reach[t, i] * model.discount * chances.get(obs, 0.0)
+    return PolicyGraph(action, nxt, value, reach, False)

@@ -2,7 +2,10 @@
 # tiger.pomdp file (published figures: docs/benchmarks.md). With the defaults the optimal value
 # from the uniform start is about 19.4 (SARSOP/HSVI). There is no goal and no horizon:
 # the problem runs forever and only the discount makes its value finite, so PGI plans
-# a periodic policy graph for it.
+# a periodic policy graph for it. `-p horizon=H` ends each trial after H actions
+# instead, which the exact solver needs:
+#
+#   ipu plan tasks/tiger.yaml -p horizon=3 --solver exact -o tiger3.json
 
 ipu: 1
 task: tiger
@@ -21,6 +24,11 @@ params:
   tiger_penalty: {type: float, default: 100.0, doc: Cost of opening the tiger's door.}
   treasure: {type: float, default: 10.0, doc: Reward for opening the other door.}
   discount: {type: float, default: 0.95, doc: Discount per action.}
+  horizon:
+    type: int
+    default: 0
+    range: 0..1000
+    doc: Most actions of one trial; 0 (the classic problem) for none.
 
 requires:
   - check: 0 <= listen_accuracy <= 1
@@ -66,3 +74,4 @@ actions:
       heard: {distribution: {left: 0.5, right: 0.5}}
 
 discount: discount
+horizon: horizon
