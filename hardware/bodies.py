@@ -167,8 +167,28 @@ def rectangle_corners(x: float, y: float, angle: float, width: float,
     return tuple((x + c * u - s * v, y + s * u + c * v) for u, v in local)
 
 
+class Extent:
+    """The extremes of anything with four world ``corners``, in metres."""
+
+    @property
+    def left(self) -> float:
+        return min(p[0] for p in self.corners)
+
+    @property
+    def right(self) -> float:
+        return max(p[0] for p in self.corners)
+
+    @property
+    def bottom(self) -> float:
+        return min(p[1] for p in self.corners)
+
+    @property
+    def top(self) -> float:
+        return max(p[1] for p in self.corners)
+
+
 @dataclass(frozen=True)
-class Pose:
+class Pose(Extent):
     """Where a body is: its lower-left corner in the body frame (so tilted bodies are well
     defined), its angle in (-π, π], its tower level (-1 when not in the tower) and whether
     it is in the storage area.
@@ -190,26 +210,6 @@ class Pose:
     @property
     def corners(self) -> tuple[tuple[float, float], ...]:
         return rectangle_corners(self.x, self.y, self.angle, self.width, self.height)
-
-    @property
-    def left(self) -> float:
-        """The lowest x of the four corners, m."""
-        return min(p[0] for p in self.corners)
-
-    @property
-    def right(self) -> float:
-        """The highest x of the four corners, m."""
-        return max(p[0] for p in self.corners)
-
-    @property
-    def bottom(self) -> float:
-        """The lowest y of the four corners, m."""
-        return min(p[1] for p in self.corners)
-
-    @property
-    def top(self) -> float:
-        """The highest y of the four corners, m."""
-        return max(p[1] for p in self.corners)
 
     @property
     def in_tower(self) -> bool:

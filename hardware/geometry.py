@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass
 from typing import Iterable, Sequence
 
-from .bodies import STORAGE_LEVEL
+from .bodies import STORAGE_LEVEL, Extent
 
 # Two x-intervals that share less than this (m) are side by side, not one on the other.
 OVERLAP_EPSILON = 1e-6
@@ -26,7 +26,7 @@ def normalise_angle(angle: float) -> float:
 
 
 @dataclass(frozen=True)
-class Outline:
+class Outline(Extent):
     """A body's current footprint: four world corners plus what kind of body it is."""
 
     name: str
@@ -34,22 +34,6 @@ class Outline:
     angle: float                # normalised
     fixed: bool = False
     held: bool = False
-
-    @property
-    def left(self) -> float:
-        return min(p[0] for p in self.corners)
-
-    @property
-    def right(self) -> float:
-        return max(p[0] for p in self.corners)
-
-    @property
-    def bottom(self) -> float:
-        return min(p[1] for p in self.corners)
-
-    @property
-    def top(self) -> float:
-        return max(p[1] for p in self.corners)
 
 
 def x_overlap(a_left: float, a_right: float, b_left: float, b_right: float) -> float:

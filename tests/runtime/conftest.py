@@ -14,6 +14,12 @@ def cache_dir(tmp_path_factory):
     return tmp_path_factory.mktemp("ipu-cache")
 
 
+@pytest.fixture
+def isolated_cache(monkeypatch, cache_dir):
+    """Commands run in-process compile into the session's cache, not the user's."""
+    monkeypatch.setenv("IPU_CACHE_DIR", str(cache_dir))
+
+
 @pytest.fixture(scope="session")
 def box_model(cache_dir):
     """box_model(boxes=3, prefs=None, **params) -> a compiled Model (memoised)."""

@@ -13,9 +13,7 @@ QUICK = ["--length", "6", "--width", "6", "--particles", "200", "--iterations", 
          "--quiet"]
 
 
-@pytest.fixture(autouse=True)
-def _cache(monkeypatch, cache_dir):
-    monkeypatch.setenv("IPU_CACHE_DIR", str(cache_dir))
+pytestmark = pytest.mark.usefixtures("isolated_cache")
 
 
 def plan(tmp_path, task=TASK, name="p.json"):

@@ -14,9 +14,7 @@ from ipu.runtime.particles import initial_particles
 QUICK = ["--length", "4", "--width", "4", "--particles", "100", "--iterations", "3"]
 
 
-@pytest.fixture(autouse=True)
-def _cache(monkeypatch, cache_dir):
-    monkeypatch.setenv("IPU_CACHE_DIR", str(cache_dir))
+pytestmark = pytest.mark.usefixtures("isolated_cache")
 
 
 def test_a_stochastic_task_starts_from_its_exact_prior():
