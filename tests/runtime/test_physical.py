@@ -128,6 +128,7 @@ def test_physics_that_no_state_explains_is_a_surprise_that_replans(box_model):
     assert trial.status == 0 or trial.status == 3
 
 
+@pytest.mark.slow
 def test_a_heavy_shell_surprises_the_model_and_no_trial_crashes(box_model):
     # weights setting, boxes of length 3 on a length-1 foundation: at x = -1 a coin in
     # an outer cell topples the box in the model, but a shell three times the coin's

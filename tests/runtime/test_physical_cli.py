@@ -55,6 +55,7 @@ def without_world(tmp_path) -> Path:
     return task
 
 
+@pytest.mark.slow
 def test_a_task_without_a_world_section_is_refused_for_pymunk(tmp_path, capsys):
     policy = plan(tmp_path, without_world(tmp_path))
     capsys.readouterr()

@@ -27,6 +27,7 @@ def test_a_stochastic_task_starts_from_its_exact_prior():
     assert len(W) >= 990                       # copies, each with its own random stream
 
 
+@pytest.mark.slow
 def test_pgi_says_it_ignored_the_constraints(tmp_path, capsys):
     out = tmp_path / "p.json"
     assert main(["plan", "tasks/box_stacking.yaml", "-p", "boxes=3", "--prefs",
