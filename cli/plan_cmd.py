@@ -128,6 +128,10 @@ def run_plan(args) -> int:
         print(f"{args.output}: {args.solver} policy, value {shown} after {iterations} "
               f"iterations ({'converged' if converged else 'not converged'}), planned in "
               f"{plan_s:.2f} s (compile {model.compile_s:.2f} s)")
+        if honest and args.solver == "cpgi":
+            where = (f"of the {honest.episodes:,} fresh episodes" if honest.episodes
+                     else "of trials (exactly)")
+            print(f"  constraints kept in {100 * honest.constraint_rate:.1f}% {where}")
         if honest and honest.method != "exact":
             print(f"  diagnostic: the search measured {honest.fitted:.4f} on the particles "
                   "and random numbers it fitted")
@@ -147,6 +151,8 @@ def _solve(args, model, settings, progress=None):
         except ExactRefused as exc:
             raise BadPlanInput(str(exc), exc.hint) from None
         notes = [f"the exact optimum over {result.beliefs:,} beliefs"]
+        if model.task.constraints:
+            notes.append(_ignored_constraints(model, "the exact solver"))
         return graph, result.value, None, 1, True, notes, None
     if args.solver in BASELINES:
         from ipu.runtime.graph import PolicyGraph
@@ -158,9 +164,7 @@ def _solve(args, model, settings, progress=None):
     result = plan_pgi(model, settings, progress)
     notes = []
     if args.solver == "pgi" and model.task.constraints:
-        n = len(model.task.constraints)
-        notes.append(f"the task has {n} constraint{'s' * (n != 1)} and pgi plans for reward "
-                     "alone, so they were ignored; plan with --solver cpgi to keep them")
+        notes.append(_ignored_constraints(model, "pgi"))
     if result.fell_back:
         notes.append("no policy found that meets every constraint; planned by reward "
                      "instead (the thesis' fallback)")
@@ -171,6 +175,11 @@ def _solve(args, model, settings, progress=None):
     return (result.graph, honest.value, cvalue, result.iterations, result.converged, notes,
             honest)
 
+
+def _ignored_constraints(model, solver) -> str:
+    n = len(model.task.constraints)
+    return (f"the task has {n} constraint{'s' * (n != 1)} and {solver} plans for reward "
+            "alone, so they were ignored; plan with --solver cpgi to keep them")
 
 
 def _document(args, model, task, settings, graph, value, cvalue, iterations, converged,
