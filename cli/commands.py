@@ -33,6 +33,29 @@ def _overrides(pairs: list[str]) -> dict:
     return out
 
 
+def unwritable(option: str, path) -> tuple[str, str] | None:
+    """(message, hint) when ``path`` cannot be written, checked before any work so that
+    minutes of planning are not lost to a missing folder at the end."""
+    import tempfile
+    from pathlib import Path
+    if not path:
+        return None
+    target = Path(path)
+    folder = target.resolve().parent
+    if target.is_dir():
+        return f"{option} {path}: that is a folder, not a file", "name a file"
+    if not folder.is_dir():
+        return (f"{option} {path}: the folder {target.parent} does not exist",
+                "create it first, or write the file elsewhere")
+    try:                        # a real probe: permissions alone say nothing to root
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as exc:
+        return (f"{option} {path}: cannot write in {target.parent} ({exc.strerror})",
+                "write the file elsewhere")
+    return None
+
+
 MAX_SEED = 2**63 - 1            # seeds become uint64 in the kernels; sums of them int64
 
 
@@ -94,8 +117,11 @@ def compile_checked(args, task):
 
     from ipu.compiler import compile_task
     prefs_text = Path(args.prefs).read_text(encoding="utf-8") if args.prefs else None
-    return compile_task(task, Path(args.task).read_text(encoding="utf-8"),
-                        prefs_text=prefs_text)
+    model = compile_task(task, Path(args.task).read_text(encoding="utf-8"),
+                         prefs_text=prefs_text)
+    if model.cache_note:
+        print(f"ipu: note: {model.cache_note}", file=sys.stderr)
+    return model
 
 
 def _prefs_match(prefs, spec):

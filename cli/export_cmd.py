@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .commands import add_task_options, load_checked
-from .report import EXIT_OK, print_warnings
+from .commands import add_task_options, load_checked, unwritable
+from .report import EXIT_OK, bad_input, print_warnings
 
 
 def _positive(text: str) -> int:
@@ -44,6 +44,8 @@ def add_export(sub) -> None:
 
 def run_export(args) -> int:
     from ipu.compiler.export import enumerate_model, pomdp_text, write_pomdp
+    if problem := unwritable("-o", args.output):
+        return bad_input(*problem)
     _, task = load_checked(args)
     print_warnings(task.warnings)
     flat = enumerate_model(task, args.max_states, illegal_penalty=args.illegal_reward)

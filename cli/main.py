@@ -6,12 +6,9 @@ import argparse
 import sys
 
 from ipu import __version__
-from ipu.dsl.errors import TaskError, TaskErrors
 
-from ipu.runtime.policy_file import InputFileError
-
-from . import agreement_cmd, commands, compile_cmd, export_cmd, plan_cmd, run_cmd
-from .report import EXIT_BAD_INPUT, EXIT_OK, bad_input, print_errors, report_bug
+# Everything else is imported inside main(), so that Ctrl-C during the imports (numpy,
+# numba: a second or more) ends like Ctrl-C anywhere else: a line and exit 130.
 
 
 class UsageError(Exception):
@@ -29,6 +26,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = Parser(prog="ipu", description="Interactive planning under uncertainty: check, "
                "compile and plan robot manipulation tasks written in YAML.",
                epilog="example: ipu check tasks/box_stacking.yaml -p boxes=5")
+    from . import agreement_cmd, commands, compile_cmd, export_cmd, plan_cmd, run_cmd
     p.add_argument("--version", action="version", version=f"ipu {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     commands.add_check(sub)
@@ -44,6 +42,18 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        print("ipu: interrupted", file=sys.stderr)
+        return 130
+
+
+def _main(argv) -> int:
+    from ipu.dsl.errors import TaskError, TaskErrors
+    from ipu.runtime.documents import InputFileError
+
+    from .report import EXIT_BAD_INPUT, EXIT_OK, bad_input, print_errors, report_bug
     parser = build_parser()
     try:
         try:
@@ -63,9 +73,6 @@ def main(argv=None) -> int:
         return EXIT_BAD_INPUT
     except InputFileError as exc:
         return bad_input(exc.message, exc.hint)
-    except KeyboardInterrupt:
-        print("ipu: interrupted", file=sys.stderr)
-        return 130
     except BrokenPipeError:
         return 0
     except Exception as exc:                      # a bug: say where the traceback is

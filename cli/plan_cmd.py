@@ -6,11 +6,12 @@ import json
 import time
 from pathlib import Path
 
-from .commands import add_task_options, compile_checked, load_checked, seed
+from ipu.runtime.policy_file import SOLVERS
+
+from .commands import add_task_options, compile_checked, load_checked, seed, unwritable
 from .progress import planning_progress
 from .report import EXIT_OK, bad_input, print_warnings
 
-SOLVERS = ("pgi", "cpgi", "exact", "random", "greedy")
 # Baselines and what they do: no plan, a rule applied at every step.
 BASELINES = {"random": "a uniformly random useful action at every step, as in the thesis",
              "greedy": "the action of best expected immediate reward for the tracked belief"}
@@ -80,6 +81,8 @@ def run_plan(args) -> int:
     from ipu.runtime.evaluation import interval_text
     from ipu.runtime.pgi import SettingsError
     from ipu.runtime.knowledge import apply_knowledge, read_knowledge
+    if problem := unwritable("-o", args.output):
+        return bad_input(*problem)
     spec, task = load_checked(args)
     print_warnings(task.warnings)
     model = compile_checked(args, task)
@@ -223,7 +226,8 @@ def load_policy_model(path, task_override=None, prefs_override=None):
     from argparse import Namespace
 
     from ipu.runtime.knowledge import apply_knowledge, knowledge_from_json
-    from ipu.runtime.policy_file import check_task_hash, graph_from_document, read_policy
+    from ipu.runtime.policy_file import (check_against_model, check_task_hash,
+                                         graph_from_document, read_policy)
     doc = read_policy(path)
     settings = doc["solver"]["settings"]
     task_path = task_override or doc["task"]["path"]
@@ -233,6 +237,7 @@ def load_policy_model(path, task_override=None, prefs_override=None):
     _, task = load_checked(ns)
     model = compile_checked(ns, task)
     check_task_hash(doc, model, path)
+    check_against_model(doc, model, path)
     if "knowledge" in doc:
         model = apply_knowledge(model, knowledge_from_json(model, doc["knowledge"]["marginals"]))
     return doc, graph_from_document(doc), model
@@ -297,6 +302,8 @@ def add_graph(sub) -> None:
 def run_graph(args) -> int:
     from ipu.runtime.policy_file import atomic_write_bytes, read_policy
     from ipu.runtime.render import NoGraphviz, render_image, to_dot
+    if problem := unwritable("-o", args.output):
+        return bad_input(*problem)
     doc = read_policy(args.policy)
     solver = doc["solver"]["name"]
     if solver in BASELINES:

@@ -7,7 +7,7 @@ import sys
 import tempfile
 import traceback
 
-from ipu.dsl.errors import TaskError, TaskErrors
+from ipu.dsl.errors import TaskError, TaskErrors, escape_controls
 
 EXIT_OK, EXIT_BUG, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -16,22 +16,40 @@ EXIT_OK, EXIT_BUG, EXIT_BAD_INPUT = 0, 1, 2
 _SOURCES: dict[str, str] = {}
 
 
+# A file with thousands of mistakes is usually one mistake repeated; the first ones
+# say what it is, and printing all of them would only scroll it away.
+MAX_SHOWN = 50
+
+_LINES: dict[str, list[str] | None] = {}
+
+
+def _source_lines(path: str) -> list[str] | None:
+    """The lines of a file errors point into, read and split once."""
+    if path not in _LINES:
+        text = _SOURCES.get(path)
+        if text is None:
+            try:
+                with open(path, encoding="utf-8") as f:
+                    text = f.read()
+            except (OSError, UnicodeDecodeError):
+                text = None
+        _LINES[path] = text.splitlines() if text is not None else None
+    return _LINES[path]
+
+
 def remember_source(name: str, text: str) -> None:
     _SOURCES[name] = text
+    _LINES.pop(name, None)
 
 
-def _source(path: str) -> str | None:
-    if path in _SOURCES:
-        return _SOURCES[path]
-    try:
-        with open(path, encoding="utf-8") as f:
-            return f.read()
-    except (OSError, UnicodeDecodeError):
-        return None
+def printable(text: str) -> str:
+    """Text for the terminal: every control character but the line break escaped, so a
+    task file cannot move the cursor, recolour or clear the user's terminal."""
+    return escape_controls(text, keep="\n")
 
 
 def render_error(err: TaskError) -> str:
-    return err.render(_source(err.span.file) if err.span else None)
+    return printable(err.render(_source_lines(err.span.file) if err.span else None))
 
 
 def errors_of(exc: BaseException) -> list[TaskError]:
@@ -41,22 +59,26 @@ def errors_of(exc: BaseException) -> list[TaskError]:
 def print_errors(exc: BaseException, stream=None) -> None:
     stream = stream or sys.stderr
     errs = errors_of(exc)
-    for err in errs:
+    for err in errs[:MAX_SHOWN]:
         print(render_error(err), file=stream)
+    if len(errs) > MAX_SHOWN:
+        print(f"... and {len(errs) - MAX_SHOWN:,} more", file=stream)
     if len(errs) > 1:
-        print(f"{len(errs)} errors", file=stream)
+        print(f"{len(errs):,} errors", file=stream)
 
 
 def print_warnings(warnings, stream=None) -> None:
-    for w in warnings:
+    for w in warnings[:MAX_SHOWN]:
         print(render_error(w), file=stream or sys.stderr)
+    if len(warnings) > MAX_SHOWN:
+        print(f"... and {len(warnings) - MAX_SHOWN:,} more warnings", file=stream or sys.stderr)
 
 
 def bad_input(message: str, hint: str | None = None) -> int:
     """One clear message (and a hint when there is one) for input ipu cannot use."""
-    print(f"ipu: error: {message}", file=sys.stderr)
+    print(printable(f"ipu: error: {message}"), file=sys.stderr)
     if hint:
-        print(f"  hint: {hint}", file=sys.stderr)
+        print(printable(f"  hint: {hint}"), file=sys.stderr)
     return EXIT_BAD_INPUT
 
 

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from .plan_cmd import load_policy_model
-from .commands import seed
+from .commands import seed, unwritable
 from .report import EXIT_OK, bad_input
 
 
@@ -51,7 +51,7 @@ def run_run(args) -> int:
     from ipu.runtime.knowledge import (PHYSICAL_DOUBT, read_knowledge, static_hidden_slots,
                                        with_doubt, write_knowledge)
     from ipu.runtime.pgi import PGISettings, SettingsError
-    from ipu.runtime.policy_file import atomic_write_bytes
+    from ipu.runtime.documents import atomic_write_bytes
     from ipu.runtime.tracking import ImpossibleHistory
     doc, graph, model = load_policy_model(args.policy, args.task, args.prefs)
     if doc["solver"]["name"] in ("random", "greedy"):
@@ -141,11 +141,8 @@ def _unusable_outputs(args, model):
         return (f"--render {args.render}: give a .gif or .png file", "e.g. --render run.gif")
     for option, path in (("--log", args.log), ("--knowledge", args.knowledge),
                          ("--render", args.render)):
-        if path and not Path(path).resolve().parent.is_dir():
-            return (f"{option} {path}: the folder {Path(path).parent} does not exist",
-                    "create it first, or write the file elsewhere")
-        if path and Path(path).is_dir():
-            return (f"{option} {path}: that is a folder, not a file", "name a file")
+        if problem := unwritable(option, path):
+            return problem
     return None
 
 

@@ -97,7 +97,14 @@ class Entry:
     def locked(self):
         """Exclusive use of the entry (check, build, first compile) across processes."""
         self.folder.mkdir(parents=True, exist_ok=True)
-        with open(self.folder / ".lock", "a+") as handle:
+        try:
+            handle = open(self.folder / ".lock", "a+")
+        except OSError:
+            if self.valid_meta() is None:
+                raise
+            yield self                   # a complete entry in a read-only cache: it
+            return                       # cannot change, so it needs no lock
+        with handle:
             try:
                 import fcntl
             except ImportError:                  # not POSIX: atomic writes still hold
@@ -168,4 +175,13 @@ def _atomic_write(path: Path, data: bytes) -> None:
         raise
 
 
-__all__ = ["Entry", "cache_root", "task_hash", "canonical", "codegen_digest"]
+def scratch_root() -> Path:
+    """A private cache for this process, removed at exit: where kernels are compiled when
+    the cache folder cannot be used (a file, read-only, full)."""
+    import atexit
+    root = Path(tempfile.mkdtemp(prefix="ipu-cache-"))
+    atexit.register(shutil.rmtree, root, ignore_errors=True)
+    return root
+
+
+__all__ = ["Entry", "cache_root", "scratch_root", "task_hash", "canonical", "codegen_digest"]

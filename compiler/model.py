@@ -23,7 +23,7 @@ import numpy as np
 from ipu.dsl.source import Span
 
 from . import ir
-from .cache import Entry, canonical, cache_root, task_hash
+from .cache import Entry, canonical, cache_root, scratch_root, task_hash
 from .codegen import Fault, generate, prior_tables
 from .layout import STATUS_NAMES, Layout, build_layout
 from .observations import Alphabet, build_alphabet, symbol_names
@@ -47,7 +47,27 @@ def compile_task(task: ir.TaskIR, spec_text: str | None = None, params: dict | N
     layout, alphabet = build_layout(task), build_alphabet(task)
     spec_text = spec_text if spec_text is not None else _read(task.file)
     digest = hash_of(task, spec_text, params, prefs_text)
-    entry = Entry(digest, Path(cache_dir) if cache_dir else cache_root())
+    root = Path(cache_dir) if cache_dir else cache_root()
+    try:
+        entry, meta, kernels, hit = _build(Entry(digest, root), task, layout, alphabet,
+                                           spec_text, warm)
+        cache_note = None
+    except OSError as exc:
+        entry, meta, kernels, hit = _build(Entry(digest, scratch_root()), task, layout,
+                                           alphabet, spec_text, warm)
+        cache_note = (f"the cache folder {root} cannot be used ({exc.strerror or exc}), so "
+                      "the task was compiled into a temporary folder; set IPU_CACHE_DIR to a "
+                      "writable folder to keep compiled tasks")
+    faults = [_fault_from_json(f, meta, task) for f in meta["faults"]]
+    model = Model(kernels, task, layout, alphabet, digest, str(entry.kernels),
+                  int(meta["n_uniforms"]), faults)
+    model.compile_s, model.cache_hit = time.perf_counter() - start, hit
+    model.cache_note = cache_note
+    return model
+
+
+def _build(entry: Entry, task, layout, alphabet, spec_text, warm):
+    """(entry, meta, kernels, hit): the entry's kernels, generated first when missing."""
     with entry.locked():
         meta = entry.valid_meta()
         hit = meta is not None
@@ -57,12 +77,7 @@ def compile_task(task: ir.TaskIR, spec_text: str | None = None, params: dict | N
             meta = entry.write(gen.source, {"task": task.name, "task_file": task.file,
                                             "n_uniforms": gen.n_uniforms,
                                             "faults": [_fault_json(f) for f in gen.faults]})
-        kernels = _load(entry, warm)
-    faults = [_fault_from_json(f, meta, task) for f in meta["faults"]]
-    model = Model(kernels, task, layout, alphabet, digest, str(entry.kernels),
-                  int(meta["n_uniforms"]), faults)
-    model.compile_s, model.cache_hit = time.perf_counter() - start, hit
-    return model
+        return entry, meta, _load(entry, warm), hit
 
 
 def hash_of(task: ir.TaskIR, spec_text: str | None, params: dict | None = None,
@@ -171,6 +186,7 @@ class Model:
     faults: list[Fault]
     compile_s: float = 0.0
     cache_hit: bool = False
+    cache_note: str | None = None        # why the cache folder was not used
     prior_values: np.ndarray = field(default=None, repr=False)
     prior_cum: np.ndarray = field(default=None, repr=False)
     prior_len: np.ndarray = field(default=None, repr=False)

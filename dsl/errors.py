@@ -2,7 +2,22 @@
 
 from __future__ import annotations
 
+import unicodedata
+
 from .source import Span
+
+
+def escape_controls(text: str, keep: str = "") -> str:
+    """``text`` with control and formatting characters (line breaks, terminal escapes,
+    bidirectional overrides) written as escapes, but those in ``keep``."""
+    return "".join(c if c in keep or unicodedata.category(c) not in ("Cc", "Cf") else
+                   c.encode("unicode_escape").decode("ascii") for c in text)
+
+
+def shown(text: str, limit: int = 80) -> str:
+    """User text fit to quote in a message: escaped, and at most ``limit`` characters."""
+    out = escape_controls(str(text))
+    return out if len(out) <= limit else out[:limit - 1] + "…"
 
 
 class TaskError(Exception):
@@ -20,11 +35,12 @@ class TaskError(Exception):
         where = f"{self.span}: " if self.span else ""
         return f"{where}{self.severity}: {self.message}"
 
-    def render(self, source: str | None = None) -> str:
-        """Compiler-style text: headline, the source line, a caret run, the hint."""
+    def render(self, source: str | list[str] | None = None) -> str:
+        """Compiler-style text: headline, the source line, a caret run, the hint.
+        ``source``: the file's text, or its lines (split once for many errors)."""
         lines = [self.headline()]
         if self.span and source is not None:
-            text = source.splitlines()
+            text = source.splitlines() if isinstance(source, str) else source
             if 1 <= self.span.line <= len(text):
                 src = text[self.span.line - 1].replace("\t", " ")
                 start = max(self.span.col - 1, 0)

@@ -37,7 +37,7 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
-from .errors import DslError, SchemaError, TaskErrors
+from .errors import DslError, SchemaError, TaskErrors, shown
 from .source import Origin, Span
 from .yamlpos import LocDict, LocList, LocStr, kind_of, load_yaml
 
@@ -81,7 +81,7 @@ def _name(value):
         raise expected("a name")
     if not _NAME.fullmatch(value):
         raise problem(
-            f"'{value}' is not a valid name",
+            f"'{shown(value)}' is not a valid name",
             hint="a name uses letters, digits and '_', and does not start with a digit",
         )
     return value

@@ -159,7 +159,7 @@ def execute(model, graph, world, user, settings: PGISettings, seed: int = 0,
     limit = max_steps or model.horizon or 10 * graph.length
     layer, q, why = 0, 0, None
     for t in range(limit):
-        if why is None and not belief.legal(graph.action[layer, q]):
+        if why is None and not belief.legal(int(graph.action[layer, q])):
             why = "the next action is not legal in every state the belief allows"
         if why is not None:
             try:

@@ -11,16 +11,35 @@ per object, and a file people can read and edit needs no more.
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
+from typing import Annotated, Literal
 
-from .policy_file import InputFileError, atomic_write_bytes
+from pydantic import BaseModel, ConfigDict, Field
+
+from ipu.dsl.errors import shown
+
+from .documents import InputFileError, atomic_write_bytes, read_json, validated
 
 FORMAT = "ipu-knowledge"
 VERSION = 1
+START_AFRESH = "delete it to start without knowledge"
 
 
 class KnowledgeError(InputFileError):
     """A knowledge file that cannot be used (damaged, another task's, unknown names)."""
+
+
+Probability = Annotated[float, Field(ge=0, le=1)]
+
+
+class KnowledgeFile(BaseModel):
+    model_config = ConfigDict(strict=True, extra="forbid")
+    format: Literal[FORMAT]
+    version: Literal[VERSION]
+    task: str
+    trials: Annotated[int, Field(ge=0, le=2**63 - 1)] = 0
+    marginals: dict[str, dict[str, Probability]]
 
 
 def static_hidden_slots(model) -> list[int]:
@@ -67,40 +86,58 @@ def write_knowledge(path, model, marginals: dict, trials: int) -> None:
 
 def read_knowledge(path, model) -> tuple[dict, int]:
     """(marginals for ``Model.with_knowledge``, trials so far); a missing file is no
-    knowledge yet. Refuses another task's file or names the task does not have."""
+    knowledge yet. Refuses a damaged file, another task's, or names and values the task
+    does not have, and leaves the file as it is."""
     path = Path(path)
     if not path.exists():
         return {}, 0
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise KnowledgeError(f"{path}: not a readable knowledge file ({exc})",
-                             "delete it to start without knowledge") from None
+    doc = read_json(path, KnowledgeError, "knowledge file", START_AFRESH)
     if not isinstance(doc, dict) or doc.get("format") != FORMAT or doc.get("version") != VERSION:
         raise KnowledgeError(f"{path}: not an ipu knowledge file (version {VERSION})",
-                             "delete it to start without knowledge")
-    if doc.get("task") != model.task.name:
-        raise KnowledgeError(f"{path}: knowledge about task '{doc.get('task')}', not "
+                             START_AFRESH)
+    checked = validated(KnowledgeFile, doc, path, KnowledgeError, START_AFRESH)
+    if checked.task != model.task.name:
+        raise KnowledgeError(f"{path}: knowledge about task '{shown(checked.task)}', not "
                              f"'{model.task.name}'", "use another --knowledge file")
-    return knowledge_from_json(model, doc.get("marginals") or {}, f"{path}: "), \
-        int(doc.get("trials", 0))
+    return knowledge_from_json(model, checked.marginals, f"{path}: "), checked.trials
 
 
 def knowledge_from_json(model, data: dict, where: str = "") -> dict:
-    """{"box_1.coin": {"0": p, ...}} -> {("box_1", "coin"): {0: p, ...}}."""
+    """{"box_1.coin": {"0": p, ...}} -> {("box_1", "coin"): {0: p, ...}}, each value in
+    its property's domain and each distribution summing to 1."""
     names = {model.layout.names[s]: s for s in static_hidden_slots(model)}
+    if not isinstance(data, dict):
+        raise KnowledgeError(f"{where}marginals: not a mapping of property to distribution",
+                             START_AFRESH)
     marginals = {}
     for name, dist in data.items():
         if name not in names:
             raise KnowledgeError(f"{where}'{name}' is not a hidden static property of "
                                  f"this task", "known: " + ", ".join(sorted(names)))
         obj, prop = model.layout.slots[names[name]]
-        try:
-            marginals[(model.task.objects[obj].name, prop)] = {
-                int(v): float(p) for v, p in dist.items()}
-        except (TypeError, ValueError, AttributeError):
-            raise KnowledgeError(f"{where}the distribution of '{name}' is damaged") from None
+        lo, hi = model.task.objects[obj].domains[prop]
+        marginals[(model.task.objects[obj].name, prop)] = _distribution(
+            dist, lo, hi, f"{where}marginals.{name}")
     return marginals
+
+
+def _distribution(dist, lo: int, hi: int, where: str) -> dict[int, float]:
+    if not isinstance(dist, dict) or not dist:
+        raise KnowledgeError(f"{where}: not a distribution (value: probability)", START_AFRESH)
+    out = {}
+    for key, p in dist.items():
+        if not (isinstance(key, str) and key.lstrip("-").isdigit()) \
+                or not lo <= int(key) <= hi:
+            raise KnowledgeError(f"{where}: '{key}' is not a value of this property "
+                                 f"({lo}..{hi})", START_AFRESH)
+        if isinstance(p, bool) or not isinstance(p, (int, float)) or not 0 <= p <= 1:
+            raise KnowledgeError(f"{where}['{key}']: {p!r} is not a probability", START_AFRESH)
+        out[int(key)] = float(p)
+    total = math.fsum(out.values())
+    if abs(total - 1) > 1e-6:
+        raise KnowledgeError(f"{where}: the probabilities sum to {total:.6g}, not 1",
+                             START_AFRESH)
+    return out
 
 
 def knowledge_json(model, marginals: dict) -> dict:

@@ -2,7 +2,8 @@
 
 This file is a template: ``runtime/planner.py`` compiles a copy of it per task, next
 to the task's cached kernels, with the Model's ``step``, ``legal``, ``constraint`` and
-``obs_likelihood`` bound as module globals. (numba cannot cache a function that receives other jitted
+``obs_likelihood`` bound as module globals, and ``DETERMINISTIC`` (the task's steps draw
+no random numbers), so that numba compiles only the node improvement the task uses. (numba cannot cache a function that receives other jitted
 functions as arguments, so passing the kernels in would recompile every run.) The
 passes therefore know nothing about any task but those four names.
 Objectives: 0 reward; 1 constraint first, reward to break ties (lexicographic, with
@@ -57,7 +58,7 @@ def forward(S0, W0, action, nxt, periodic, periods, gamma, seed, n_u):
                 if l == N - 1 and not periodic:
                     alive[i] = False
                     continue
-                a = action[l, q[i]]
+                a = np.int64(action[l, q[i]])
                 if not legal(cur[i], a):
                     alive[i] = False
                     continue
@@ -87,7 +88,7 @@ def rollout(action, nxt, layer, q, s, seed, particle, depth,
     u = np.empty(max(n_u, 1))
     value, g, ok = 0.0, 1.0, True
     for k in range(max_steps):
-        a = action[layer, q]
+        a = np.int64(action[layer, q])
         if not legal(cur, a):
             return value, 0.0
         _draw(u, seed, particle, depth + k)
@@ -168,7 +169,7 @@ def improve_node(states, weight, layer, q, action, nxt,
                 continue
             if not _legal_all(states, a):
                 continue
-            if n_u > 0 or periodic:
+            if not DETERMINISTIC:        # a constant of the task: numba compiles one way
                 _futures_parallel(states, a, layer, succ, action, nxt, gamma, periodic,
                                   max_steps, seed, n_u, has_goal,
                                   imm, obs_k, run_k, imm_c, val_k, con_k)
@@ -177,7 +178,7 @@ def improve_node(states, weight, layer, q, action, nxt,
                     _first_step(states, j, a, layer, succ, gamma, has_goal, seed, outs[j], u,
                                 imm, obs_k, run_k, imm_c)
                 _futures_memo(outs, run_k, imm_c, action, nxt, succ, layer, gamma,
-                              max_steps, has_goal, memo, val_k, con_k)
+                              periodic, max_steps, has_goal, memo, val_k, con_k)
             edges, v_sum, c_sum = _choose_edges(weight, obs_k, run_k, val_k,
                                                 con_k, imm, imm_c, nxt[layer, q], n_obs,
                                                 gamma, objective)
@@ -241,10 +242,12 @@ def _futures_parallel(states, a, layer, succ, action, nxt, gamma, periodic, max_
 
 
 @njit(cache=True, parallel=True)
-def _futures_memo(outs, run_k, imm_c, action, nxt, succ, layer, gamma, max_steps,
+def _futures_memo(outs, run_k, imm_c, action, nxt, succ, layer, gamma, periodic, max_steps,
                   has_goal, memo, val_k, con_k):
     """The particle loop of ``improve_node`` for deterministic models, on all cores:
-    the memo is only read in the parallel loop, and what it lacked is added after."""
+    the memo is only read in the parallel loop, and what it lacked is added after. The
+    future of (layer, node, state) is the same wherever it is met, since the state
+    holds the time, so periodic graphs share the memo too."""
     n = outs.shape[0]
     M = action.shape[1]
     missing = np.zeros((n, M), np.bool_)
@@ -258,7 +261,7 @@ def _futures_memo(outs, run_k, imm_c, action, nxt, succ, layer, gamma, max_steps
                 v, c = memo[key]
             else:
                 v, c = rollout(action, nxt, succ, q2, outs[j], 0, j, layer + 1, gamma,
-                               False, max_steps, 0, has_goal)
+                               periodic, max_steps, 0, has_goal)
                 missing[j, q2] = True
                 raw_c[j, q2] = c
             val_k[j, q2] = v
@@ -430,7 +433,7 @@ def episodes(S0, action, nxt, periodic, gamma, seed, n_u, is_oracle, max_steps):
         s = S0[e].copy()
         layer, q, g = 0, 0, 1.0
         for k in range(max_steps):
-            a = action[layer, q]
+            a = np.int64(action[layer, q])
             if not legal(s, a):
                 final[e] = STUCK
                 break

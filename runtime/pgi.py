@@ -315,7 +315,7 @@ def shared_branches(model, p, graph, beliefs: dict, layer: int) -> list:
     into: dict[int, list] = {}
     for (l, q), (S, W) in beliefs.items():
         if l == layer - 1:
-            for o, mass, after, w in branches(model, p, S, W, graph.action[l, q]):
+            for o, mass, after, w in branches(model, p, S, W, int(graph.action[l, q])):
                 into.setdefault(int(graph.next[l, q, o]), []).append((mass, after, w))
     lighter = []
     for flows in into.values():
@@ -338,7 +338,7 @@ def sampled_belief(model, p, graph, beliefs: dict, layer: int, rng, runner_up: d
     S, W = beliefs[source]
     pick = rng.random()
     second = runner_up.get(source, -1)
-    if pick < 1 / 3 and p._legal_all(S, graph.action[source]):
+    if pick < 1 / 3 and p._legal_all(S, int(graph.action[source])):
         a = int(graph.action[source])
     elif pick < 2 / 3 and second >= 0:
         a = second

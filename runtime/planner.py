@@ -23,7 +23,8 @@ def _header(kernels_module: str) -> str:
             "import sys as _sys\n"
             f"_k = _sys.modules[{kernels_module!r}]\n"
             "step, legal, constraint, obs_likelihood = (_k.step, _k.legal, _k.constraint,\n"
-            "                                           _k.obs_likelihood)\n\n")
+            "                                           _k.obs_likelihood)\n"
+            "DETERMINISTIC = _k.N_UNIFORMS == 0\n\n")
 
 
 def planner_for(model):
@@ -40,7 +41,12 @@ def planner_for(model):
     folder = Path(getattr(model, "source_path", None) or kernels.__file__).parent
     path = folder / f"planner_{digest}.py"
     if not path.exists() or path.read_text(encoding="utf-8") != source:
-        _atomic_write(path, source)
+        try:
+            _atomic_write(path, source)
+        except OSError:                  # a read-only cache: compile in a private folder
+            from ipu.compiler.cache import scratch_root
+            path = scratch_root() / path.name
+            _atomic_write(path, source)
     spec = importlib.util.spec_from_file_location(key, path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[key] = module

@@ -8,27 +8,117 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from pathlib import Path
+from typing import Annotated, Literal
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
 
+from .documents import InputFileError, atomic_write_bytes, read_json, validated
 from .graph import PolicyGraph
 
 FORMAT = "ipu-policy"
 VERSION = 1
+SOLVERS = ("pgi", "cpgi", "exact", "random", "greedy")
 
+# Bounds on what a policy file may ask for, far beyond anything ipu plans, so that a
+# made-up file cannot make ipu allocate more than a few hundred megabytes.
+MAX_LAYERS = 10_000
+MAX_WIDTH = 10_000
+MAX_NODES = 1_000_000
+MAX_NAMES = 1_000_000
 
-class InputFileError(ValueError):
-    """A file ipu wrote earlier that cannot be used now: a message and a hint."""
-
-    def __init__(self, message: str, hint: str | None = None):
-        super().__init__(message)
-        self.message, self.hint = message, hint
+__all__ = ["InputFileError", "PolicyFileError", "atomic_write_bytes", "read_policy",
+           "write_policy", "graph_from_document", "policy_document", "check_task_hash",
+           "check_against_model"]
 
 
 class PolicyFileError(InputFileError):
     """A policy file that cannot be used (corrupt, other format, other task)."""
+
+
+REPLAN = "plan again with `ipu plan TASK -o FILE`"
+
+
+class _Doc(BaseModel):
+    model_config = ConfigDict(strict=True, extra="forbid")
+
+
+Count = Annotated[int, Field(ge=0, le=2**63 - 1)]
+Index = Annotated[int, Field(ge=0, le=MAX_NODES)]
+
+
+class NodeDoc(_Doc):
+    layer: Annotated[int, Field(ge=0, lt=MAX_LAYERS)]
+    node: Annotated[int, Field(ge=0, lt=MAX_WIDTH)]
+    action: Annotated[int, Field(ge=0, lt=MAX_NAMES)]
+    value: float
+    reach: float
+    next: list[Index]
+    belief: dict[str, dict[str, float]] | None = None      # statistics for ipu graph
+    obs: dict[str, float] | None = None
+    terminal: float | None = None
+
+
+class GraphDoc(_Doc):
+    length: Annotated[int, Field(ge=1, le=MAX_LAYERS)]
+    width: Annotated[int, Field(ge=1, le=MAX_WIDTH)]
+    periodic: bool
+    nodes: Annotated[list[NodeDoc], Field(min_length=1, max_length=MAX_NODES)]
+
+
+class SettingsDoc(_Doc):
+    """The planner settings the policy was made with (replanning during ``ipu run``
+    uses them again)."""
+    length: Annotated[int, Field(ge=1, le=MAX_LAYERS)] = 15
+    width: Annotated[int, Field(ge=1, le=MAX_WIDTH)] = 15
+    particles: Annotated[int, Field(ge=1, le=10_000_000)] = 1000
+    iterations: Annotated[int, Field(ge=1, le=1_000_000)] = 30
+    seed: Count = 0
+    epsilon: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 1e-6
+    patience: Annotated[int, Field(ge=1, le=1_000_000)] = 5
+    periodic: bool | None = None
+    periods: Annotated[int, Field(ge=0, le=100_000)] = 0
+    objective: Literal["reward", "constraint", "thesis"] = "reward"
+    fallback_after: Annotated[int, Field(ge=1, le=1_000_000)] = 3
+    exact_prior: bool = True
+    evaluation: Literal["auto", "rollout", "exact"] = "auto"
+    prefs: str | None = None
+
+
+class SolverDoc(_Doc):
+    name: Literal[SOLVERS]
+    settings: SettingsDoc
+    seed: Count
+    iterations: Count
+    converged: bool
+    notes: list[str]
+
+
+class TaskDoc(_Doc):
+    path: str
+    hash: Annotated[str, Field(pattern="^[0-9a-f]{8,128}$")]
+    params: dict[str, str]
+
+
+class KnowledgeDoc(_Doc):
+    file: str | None
+    trials: Count
+    marginals: dict[str, dict[str, float]]
+
+
+class PolicyDoc(_Doc):
+    format: Literal[FORMAT]
+    version: Literal[VERSION]
+    task: TaskDoc
+    solver: SolverDoc
+    value: float | None
+    constraint_value: float | None
+    actions: Annotated[list[str], Field(min_length=1, max_length=MAX_NAMES)]
+    observations: Annotated[list[str], Field(min_length=1, max_length=MAX_NAMES)]
+    graph: GraphDoc
+    knowledge: KnowledgeDoc | None = None
+    value_estimate: dict[str, float | int | str | None] | None = None
 
 
 def policy_document(model, graph: PolicyGraph, *, task_path: str, params: dict,
@@ -70,44 +160,65 @@ def write_policy(path: str | os.PathLike, document: dict) -> None:
     atomic_write_bytes(Path(path), text.encode("utf-8"))
 
 
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write atomically: a temporary file in the same folder, then a rename. The file
-    gets the mode any tool gives a new file (0666 less the umask), not mkstemp's 0600."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=str(path.parent or "."))
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.chmod(tmp, new_file_mode())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
-def new_file_mode() -> int:
-    umask = os.umask(0)
-    os.umask(umask)
-    return 0o666 & ~umask
-
-
 def read_policy(path: str | os.PathLike) -> dict:
-    try:
-        doc = json.loads(Path(path).read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise PolicyFileError(f"{path}: no such policy file") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise PolicyFileError(f"{path}: not a readable policy file ({exc})",
-                              "plan again with `ipu plan TASK -o FILE`") from None
+    """The policy document in ``path``, every field checked: types, ranges, and that
+    every index in the graph points at an action, an observation or a node of the file.
+    (``check_against_model`` then holds it against the task it names.)"""
+    doc = read_json(path, PolicyFileError, "policy file", REPLAN)
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
-        raise PolicyFileError(f"{path}: not an ipu policy file")
+        raise PolicyFileError(f"{path}: not an ipu policy file", REPLAN)
     if doc.get("version") != VERSION:
-        raise PolicyFileError(f"{path}: policy format version {doc.get('version')}; this ipu "
-                              f"reads version {VERSION}", "plan again with this ipu")
-    try:
-        graph_from_document(doc)
-    except (KeyError, TypeError, ValueError, IndexError) as exc:
-        raise PolicyFileError(f"{path}: the policy graph is damaged ({exc})") from None
+        raise PolicyFileError(f"{path}: policy format version {doc.get('version')!r}; this "
+                              f"ipu reads version {VERSION}", "plan again with this ipu")
+    checked = validated(PolicyDoc, doc, path, PolicyFileError, REPLAN)
+    _check_graph(checked, path)
     return doc
+
+
+def _check_graph(doc: PolicyDoc, path) -> None:
+    g, n_actions, n_obs = doc.graph, len(doc.actions), len(doc.observations)
+    if len(g.nodes) != g.length * g.width:
+        raise PolicyFileError(f"{path}: graph.nodes: {len(g.nodes):,} nodes, but a graph of "
+                              f"length {g.length} and width {g.width} has "
+                              f"{g.length * g.width:,}", REPLAN)
+    seen = set()
+    for i, node in enumerate(g.nodes):
+        where = f"{path}: graph.nodes[{i}]"
+        if node.layer >= g.length or node.node >= g.width:
+            raise PolicyFileError(f"{where}: node ({node.layer}, {node.node}) is outside the "
+                                  f"{g.length} x {g.width} graph", REPLAN)
+        if (node.layer, node.node) in seen:
+            raise PolicyFileError(f"{where}: node ({node.layer}, {node.node}) appears twice",
+                                  REPLAN)
+        seen.add((node.layer, node.node))
+        if node.action >= n_actions:
+            raise PolicyFileError(f"{where}.action: {node.action} is not one of the file's "
+                                  f"{n_actions} actions", REPLAN)
+        if len(node.next) != n_obs:
+            raise PolicyFileError(f"{where}.next: {len(node.next)} edges for {n_obs} "
+                                  "observations", REPLAN)
+        if max(node.next) >= g.width:
+            raise PolicyFileError(f"{where}.next: an edge points at node {max(node.next)} of "
+                                  f"a layer {g.width} wide", REPLAN)
+        for key in node.obs or {}:
+            if not key.isdigit() or int(key) >= n_obs:
+                raise PolicyFileError(f"{where}.obs: '{key}' is not an observation index "
+                                      f"(0..{n_obs - 1})", REPLAN)
+
+
+def check_against_model(doc: dict, model, path) -> None:
+    """Refuse a policy whose actions or observations are not those of the rebuilt task:
+    its indices would reach past the kernels' tables."""
+    for field, ours in (("actions", list(model.action_names)),
+                        ("observations", list(model.obs_names))):
+        theirs = doc[field]
+        if theirs != ours:
+            diff = next((i for i, (a, b) in enumerate(zip(theirs, ours)) if a != b),
+                        min(len(theirs), len(ours)))
+            raise PolicyFileError(
+                f"{path}: {field}: the file lists {len(theirs):,}, the task has "
+                f"{len(ours):,}; they first differ at {field}[{diff}]",
+                "this policy was not planned for this task: " + REPLAN)
 
 
 def graph_from_document(doc: dict) -> PolicyGraph:
@@ -122,10 +233,6 @@ def graph_from_document(doc: dict) -> PolicyGraph:
         action[layer, q] = int(node["action"])
         nxt[layer, q] = np.asarray(node["next"], np.int32)
         value[layer, q], reach[layer, q] = float(node["value"]), float(node["reach"])
-    if action.min() < 0 or action.max() >= len(doc["actions"]):
-        raise ValueError("an action index is out of range")
-    if nxt.min() < 0 or nxt.max() >= M:
-        raise ValueError("an edge points outside the graph")
     return PolicyGraph(action, nxt, value, reach, bool(g["periodic"]))
 
 
