@@ -6,7 +6,7 @@ import json
 import sys
 from pathlib import Path
 
-from .commands import add_task_options, compile_checked, load_checked, seed
+from .commands import add_task_options, compile_checked, count, load_checked, seed
 from .report import EXIT_OK, bad_input
 
 
@@ -20,16 +20,16 @@ def add_agreement(sub) -> None:
         epilog="example: ipu agreement tasks/box_stacking.yaml -p boxes=5 --states 400 "
         "--actions place --pictures out/")
     add_task_options(p)
-    p.add_argument("--states", type=int, default=200, metavar="N",
+    p.add_argument("--states", type=count(1, 1_000_000), default=200, metavar="N",
                    help="random states to draw (default 200)")
-    p.add_argument("--walk", type=int, default=8, metavar="K",
+    p.add_argument("--walk", type=count(0, 10_000), default=8, metavar="K",
                    help="longest random walk that reaches a state (default 8)")
     p.add_argument("--actions", default="", metavar="SCHEMA,...",
                    help="only these action schemas (default: every one but questions)")
     p.add_argument("--seed", type=seed, default=0, metavar="S")
     p.add_argument("--pictures", metavar="DIR",
                    help="draw the worst disagreements (before and after) as PNG files here")
-    p.add_argument("--worst", type=int, default=6, metavar="K",
+    p.add_argument("--worst", type=count(0, 1_000), default=6, metavar="K",
                    help="how many disagreements to draw (default 6)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(run=run_agreement)

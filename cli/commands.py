@@ -16,13 +16,14 @@ from .summary import check_json, check_text
 COMMAND_LINE = "<command line>"
 
 
-def _overrides(pairs: list[str]) -> dict:
-    """name -> (text, span); the spans point into the -p options, shown as one line."""
+def _overrides(pairs: list[str], origin: str = COMMAND_LINE) -> dict:
+    """name -> (text, span); the spans point into the -p options, shown as one line,
+    of the command line or of wherever else they came from (a policy file's record)."""
     options = [f"-p {pair}".replace("\n", " ") for pair in pairs or []]
-    remember_source(COMMAND_LINE, " ".join(options))
+    remember_source(origin, " ".join(options))
     out, col = {}, 1
     for pair, option in zip(pairs or [], options):
-        span = Span(COMMAND_LINE, 1, col, 1, col + len(option))
+        span = Span(origin, 1, col, 1, col + len(option))
         col += len(option) + 1
         name, sep, value = pair.partition("=")
         if not sep or not name.strip():
@@ -56,6 +57,21 @@ def unwritable(option: str, path) -> tuple[str, str] | None:
     return None
 
 
+def count(lo: int, hi: int):
+    """An argparse type: a whole number in lo..hi. The upper bounds keep what an option
+    can make ipu allocate within a few gigabytes (docs/cli.md, "Limits")."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a whole number, not '{text}'") from None
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"must be in {lo:,}..{hi:,}, not {value:,}")
+        return value
+    parse.__name__ = "count"                 # argparse names the type in its messages
+    return parse
+
+
 MAX_SEED = 2**63 - 1            # seeds become uint64 in the kernels; sums of them int64
 
 
@@ -75,7 +91,7 @@ def add_task_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("-p", dest="params", action="append", metavar="K=V", default=[],
                    help="set a task parameter (repeatable)")
     p.add_argument("--prefs", metavar="FILE", help="a preference file (constraints, params)")
-    p.add_argument("--max-actions", type=int, default=100_000, metavar="N",
+    p.add_argument("--max-actions", type=count(1, 10_000_000), default=100_000, metavar="N",
                    help="refuse to ground more actions than this (default 100000)")
 
 
@@ -89,7 +105,8 @@ def load_checked(args):
         if args.prefs else None
     if prefs is not None:
         _prefs_match(prefs, spec)
-    options = CheckOptions(overrides=_overrides(args.params), prefs=prefs,
+    origin = getattr(args, "params_origin", None) or COMMAND_LINE
+    options = CheckOptions(overrides=_overrides(args.params, origin), prefs=prefs,
                            max_actions=args.max_actions)
     return spec, check_task(spec, options)
 
@@ -97,12 +114,13 @@ def load_checked(args):
 def _load(loader, path, other_key, what, hint):
     """Load with ``loader``; a file of the other kind gets one message, not a dozen."""
     from ipu.dsl import SchemaError, TaskError, TaskErrors, load_yaml
+    from ipu.dsl.yamlpos import MAX_TEXT_CHARS
     try:
         return loader(path)
     except (TaskError, TaskErrors):
         try:
             with open(path, encoding="utf-8") as f:
-                data = load_yaml(f.read(), path)
+                data = load_yaml(f.read(MAX_TEXT_CHARS + 1), path)
         except (OSError, UnicodeDecodeError, TaskError):
             data = None
         if isinstance(data, dict) and other_key in data:

@@ -2,21 +2,10 @@
 
 from __future__ import annotations
 
-import argparse
 import sys
 
-from .commands import add_task_options, load_checked, unwritable
+from .commands import add_task_options, count, load_checked, unwritable
 from .report import EXIT_OK, bad_input, print_warnings
-
-
-def _positive(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, not '{text}'") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, not {value}")
-    return value
 
 
 def add_export(sub) -> None:
@@ -34,7 +23,7 @@ def add_export(sub) -> None:
                    help="output format (only pomdp: Cassandra's .pomdp)")
     p.add_argument("-o", dest="output", metavar="FILE",
                    help="write here (atomically) instead of standard output")
-    p.add_argument("--max-states", type=_positive, default=DEFAULT_MAX_STATES, metavar="N",
+    p.add_argument("--max-states", type=count(1, 10_000_000), default=DEFAULT_MAX_STATES, metavar="N",
                    help=f"refuse more reachable states than this (default {DEFAULT_MAX_STATES})")
     p.add_argument("--illegal-reward", type=float, default=None, metavar="R",
                    help="reward of an illegal action (default: low enough that it is "

@@ -8,7 +8,8 @@ from pathlib import Path
 
 from ipu.runtime.policy_file import SOLVERS
 
-from .commands import add_task_options, compile_checked, load_checked, seed, unwritable
+from .commands import (add_task_options, compile_checked, count, load_checked, seed,
+                       unwritable)
 from .progress import planning_progress
 from .report import EXIT_OK, bad_input, print_warnings
 
@@ -33,14 +34,14 @@ def add_plan(sub) -> None:
                        epilog="example: ipu plan tasks/box_stacking.yaml -p boxes=6 -o p.json")
     add_task_options(p)
     p.add_argument("--solver", choices=SOLVERS, default="pgi")
-    p.add_argument("--length", type=int, default=15, metavar="N",
+    p.add_argument("--length", type=count(1, 1_000), default=15, metavar="N",
                    help="policy length N: layers of the graph (default 15)")
-    p.add_argument("--width", type=int, default=15, metavar="M",
+    p.add_argument("--width", type=count(1, 1_000), default=15, metavar="M",
                    help="policy width M: nodes per layer (default 15)")
-    p.add_argument("--particles", type=int, default=1000, metavar="B",
+    p.add_argument("--particles", type=count(1, 1_000_000), default=1000, metavar="B",
                    help="belief particles B; a deterministic task whose prior has at most "
                    "B states plans on all of them exactly (default 1000)")
-    p.add_argument("--iterations", type=int, default=30, metavar="I",
+    p.add_argument("--iterations", type=count(1, 100_000), default=30, metavar="I",
                    help="most improvement iterations; planning stops earlier when the "
                    "value stops rising (default 30)")
     p.add_argument("--seed", type=seed, default=0, metavar="S",
@@ -56,7 +57,7 @@ def add_plan(sub) -> None:
                    help="node values by particle rollouts, or exactly over the task's "
                    "flat model (small stochastic tasks); auto: exact for a stochastic "
                    "task with at most 2,000 states planned for reward")
-    p.add_argument("--threads", type=int, default=None, metavar="T",
+    p.add_argument("--threads", type=count(1, 1_024), default=None, metavar="T",
                    help="threads for the rollouts of stochastic tasks (default: all "
                    "cores); results do not depend on it")
     p.add_argument("--knowledge", metavar="FILE",
@@ -233,7 +234,8 @@ def load_policy_model(path, task_override=None, prefs_override=None):
     task_path = task_override or doc["task"]["path"]
     ns = Namespace(task=task_path, prefs=prefs_override or settings.get("prefs"),
                    max_actions=100_000,
-                   params=[f"{k}={v}" for k, v in doc["task"]["params"].items()])
+                   params=[f"{k}={v}" for k, v in doc["task"]["params"].items()],
+                   params_origin=f"<the parameters recorded in {path}>")
     _, task = load_checked(ns)
     model = compile_checked(ns, task)
     check_task_hash(doc, model, path)
@@ -253,7 +255,7 @@ def add_simulate(sub) -> None:
                        "satisfaction and questions asked.",
                        epilog="example: ipu simulate p.json --episodes 1000 --json")
     p.add_argument("policy", metavar="POLICY")
-    p.add_argument("--episodes", type=int, default=1000, metavar="E")
+    p.add_argument("--episodes", type=count(1, 10_000_000), default=1000, metavar="E")
     p.add_argument("--seed", type=seed, default=0, metavar="S")
     p.add_argument("--task", metavar="TASK", help="the task file, if it has moved")
     p.add_argument("--prefs", metavar="FILE", help="the preference file, if it has moved")
@@ -264,8 +266,6 @@ def add_simulate(sub) -> None:
 def run_simulate(args) -> int:
     from ipu.runtime.baselines import simulate_greedy, simulate_random
     from ipu.runtime.simulate import simulate_graph
-    if args.episodes < 1:
-        return bad_input(f"--episodes must be at least 1, not {args.episodes}", "e.g. --episodes 1000")
     doc, graph, model = load_policy_model(args.policy, args.task, args.prefs)
     if doc["solver"]["name"] == "random":
         stats = simulate_random(model, args.episodes, args.seed,

@@ -66,7 +66,11 @@ def run_run(args) -> int:
     if problem:
         return bad_input(*problem)
     trials = read_knowledge(args.knowledge, model)[1] if args.knowledge else 0
-    settings = _replan_settings(doc, PGISettings)
+    try:
+        settings = _replan_settings(doc, PGISettings)
+    except SettingsError as exc:
+        return bad_input(f"{args.policy}: solver.settings: {exc}",
+                         "plan again with `ipu plan TASK -o FILE`")
     world = ModelWorld(model, state, args.seed) if args.world == "model" else \
         _pymunk_world(model, state, args.seed)
     frames = _frames(world) if args.render else None
@@ -220,7 +224,9 @@ def _replan_settings(doc, settings_type):
     """The policy's own solver settings, for plans made during execution."""
     known = settings_type.__dataclass_fields__
     kept = {k: v for k, v in doc["solver"]["settings"].items() if k in known}
-    return settings_type(**kept)
+    settings = settings_type(**kept)
+    settings.validate()              # SettingsError: the policy file's settings, refused
+    return settings
 
 
 def _printer(model):

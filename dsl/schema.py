@@ -39,7 +39,7 @@ from pydantic_core import PydanticCustomError
 
 from .errors import DslError, SchemaError, TaskErrors, shown
 from .source import Origin, Span
-from .yamlpos import LocDict, LocList, LocStr, kind_of, load_yaml
+from .yamlpos import MAX_TEXT_CHARS, LocDict, LocList, LocStr, kind_of, load_yaml
 
 # --- located scalars ----------------------------------------------------------------
 #
@@ -705,6 +705,11 @@ def _validate(model: type[Spec], data: LocDict, label: str):
 def _read(path: str | Path) -> str:
     name = str(path)
     try:
+        size = Path(path).stat().st_size
+        if size > 4 * MAX_TEXT_CHARS:            # more characters than load_yaml reads
+            raise DslError(f"{name}: {size:,} bytes is far too large for a task file",
+                           hint=f"ipu reads task files of at most {MAX_TEXT_CHARS:,} "
+                           "characters")
         raw = Path(path).read_bytes()
     except FileNotFoundError:
         hint = "check the path; task files usually live in tasks/"

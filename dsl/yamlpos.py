@@ -123,8 +123,19 @@ def span_of(value, default: Span | None = None) -> Span | None:
     return getattr(value, "span", None) or default
 
 
+# Far beyond any task (the reference task is 16 kB, its longest value under 1,000 characters),
+# and small enough that reading, parsing and reporting stay within a few hundred MB.
+MAX_TEXT_CHARS = 1_000_000
+MAX_SCALAR_CHARS = 20_000
+
+
 def load_yaml(text: str, filename: str) -> LocDict:
     """Read one YAML mapping with positions; any problem becomes a ``YamlError``."""
+    if len(text) > MAX_TEXT_CHARS:
+        raise YamlError(f"the file has {len(text):,} characters; ipu reads at most "
+                        f"{MAX_TEXT_CHARS:,}", Span(filename, 1, 1, 1, 2),
+                        hint="a task file is a description, not data: generate objects "
+                        "with count: and expressions instead of listing them")
     text = _normalise(text)
     _precheck(text, filename)
     fast = getattr(yaml, "CSafeLoader", None)
@@ -251,6 +262,12 @@ class _Builder:
 
     def on_event(self, ev) -> None:
         if isinstance(ev, ScalarEvent):
+            if len(ev.value) > MAX_SCALAR_CHARS:
+                start = ev.start_mark.index
+                raise YamlError(f"a value of {len(ev.value):,} characters; at most "
+                                f"{MAX_SCALAR_CHARS:,} are allowed",
+                                self.src.span(start, start + 1),
+                                hint="split a long expression into derived: expressions")
             self.check_anchor_and_tag(ev, "scalar")
             self.on_scalar(ev)
         elif isinstance(ev, CollectionStartEvent):

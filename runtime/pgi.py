@@ -36,6 +36,11 @@ class SettingsError(ValueError):
         self.hint = hint
 
 
+# Node improvement holds two float64 arrays of particles x width: 20 million entries
+# are 320 MB.
+MAX_PARTICLE_NODES = 20_000_000
+
+
 @dataclass
 class PGISettings:
     length: int = 15
@@ -56,6 +61,10 @@ class PGISettings:
         for name in ("length", "width", "particles", "iterations"):
             if getattr(self, name) < 1:
                 raise SettingsError(f"{name} must be at least 1, not {getattr(self, name)}")
+        if self.particles * self.width > MAX_PARTICLE_NODES:
+            raise SettingsError(f"particles x width = {self.particles * self.width:,} is more "
+                                f"than {MAX_PARTICLE_NODES:,}: node improvement keeps a value "
+                                "per particle and node", "lower --particles or --width")
         if self.objective not in OBJECTIVES:
             raise SettingsError(f"unknown objective '{self.objective}'; use "
                                 + ", ".join(OBJECTIVES))

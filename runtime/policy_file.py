@@ -70,10 +70,10 @@ class GraphDoc(_Doc):
 class SettingsDoc(_Doc):
     """The planner settings the policy was made with (replanning during ``ipu run``
     uses them again)."""
-    length: Annotated[int, Field(ge=1, le=MAX_LAYERS)] = 15
-    width: Annotated[int, Field(ge=1, le=MAX_WIDTH)] = 15
-    particles: Annotated[int, Field(ge=1, le=10_000_000)] = 1000
-    iterations: Annotated[int, Field(ge=1, le=1_000_000)] = 30
+    length: Annotated[int, Field(ge=1, le=1_000)] = 15          # the bounds of ipu plan
+    width: Annotated[int, Field(ge=1, le=1_000)] = 15
+    particles: Annotated[int, Field(ge=1, le=1_000_000)] = 1000
+    iterations: Annotated[int, Field(ge=1, le=100_000)] = 30
     seed: Count = 0
     epsilon: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 1e-6
     patience: Annotated[int, Field(ge=1, le=1_000_000)] = 5

@@ -65,7 +65,7 @@ def test_impossible_settings_exit_2(tmp_path, option, capsys):
     out = tmp_path / "never.json"
     code = main(["plan", TASK, "-p", "boxes=2", "--quiet", "-o", str(out), *option])
     assert code == 2 and not out.exists()
-    assert "must be at least 1" in capsys.readouterr().err
+    assert "must be in 1.." in capsys.readouterr().err
 
 
 def test_run_reports_the_contract_fields_and_writes_log_and_knowledge(tmp_path, capsys):
