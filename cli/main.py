@@ -50,6 +50,7 @@ def main(argv=None) -> int:
 
 
 def _main(argv) -> int:
+    from ipu.compiler.model import ModelFault
     from ipu.dsl.errors import TaskError, TaskErrors
     from ipu.runtime.documents import InputFileError
 
@@ -73,6 +74,10 @@ def _main(argv) -> int:
         return EXIT_BAD_INPUT
     except InputFileError as exc:
         return bad_input(exc.message, exc.hint)
+    except ModelFault as exc:
+        return bad_input(f"a model fault: {exc}", "the task computes something its "
+                         "declarations forbid in a state the policy reaches; fix the "
+                         "expression at that line (or widen the domain it must fit)")
     except BrokenPipeError:
         return 0
     except Exception as exc:                      # a bug: say where the traceback is

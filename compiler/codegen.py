@@ -29,7 +29,7 @@ from ipu.dsl.source import Span
 from . import ir
 from .bounds import Bounds
 from .errors import CheckError, DomainError
-from .interpret import is_noisy
+from .interpret import PROBABILITY_FAULT, is_noisy
 from .layout import Layout, build_layout
 from .observations import Alphabet, build_alphabet, oracle_channel
 from .types import FLOAT, INT
@@ -374,6 +374,14 @@ class Codegen:
             return literal(e.value)
         return f"float({self.x(e, sc)})"
 
+    def x_prob(self, e: ir.Expr, sc) -> str:
+        """A probability: a constant was checked before planning; one that reads the
+        state is checked where it is computed (a fault with its span, as interpret.py)."""
+        if isinstance(e, ir.Const):
+            return self.x_float(e, sc)
+        fid = self.fault(PROBABILITY_FAULT, e.span)
+        return f"{self.use('checked_prob')}({self.x_float(e, sc)}, f, {fid})"
+
     def x_const(self, e: ir.Const, sc):
         return literal(e.value, e.span)
 
@@ -627,6 +635,8 @@ class Codegen:
             return self.task.objects[target.obj.value].domains[target.prop]
         doms = [o.domains[target.prop] for o in self.task.objects
                 if o.type_name == target.type_name]
+        if not doms:                     # a type without objects: the code never runs
+            return 0, 0
         return max(d[0] for d in doms), min(d[1] for d in doms)
 
     def write(self, target: ir.Prop, value: str, value_ir, sc, st) -> list[str]:
@@ -678,7 +688,7 @@ class Codegen:
                 value = (f"LO[{slot}] + {self.use('pick_uniform')}"
                          f"(HI[{slot}] - LO[{slot}] + 1, x)")
             return lines + ["x = u[iu]", "iu += 1", f"s[{slot}] = {value}"]
-        lines += [f"p{k}_{j} = {self.x_float(p, sc)}" for j, (_, p) in enumerate(st.dist)]
+        lines += [f"p{k}_{j} = {self.x_prob(p, sc)}" for j, (_, p) in enumerate(st.dist)]
         lines += ["x = u[iu]", "iu += 1"]
         lines += _pick_chain([f"p{k}_{j}" for j in range(len(st.dist))], f"c{k}",
                              [[f"w{k} = {literal(v)}"] for v, _ in st.dist])
@@ -691,7 +701,7 @@ class Codegen:
 
     def one_of(self, st: ir.OneOf, sc: Scope, ret: str) -> list[str]:
         k = self.fresh()
-        lines = [f"p{k}_{j} = {self.x_float(p, sc)}" for j, (p, _) in enumerate(st.branches)]
+        lines = [f"p{k}_{j} = {self.x_prob(p, sc)}" for j, (p, _) in enumerate(st.branches)]
         lines += ["x = u[iu]", "iu += 1"]
         bodies = [self.block(body, sc, ret) or ["pass"] for _, body in st.branches]
         return lines + _pick_chain([f"p{k}_{j}" for j in range(len(st.branches))], f"c{k}",
@@ -769,7 +779,7 @@ class Codegen:
         """Lines setting `i{k}`, the observed value index (n: no answer), as interpret.py."""
         n = len(c.values)
         if c.distribution is not None and c.expr is None:
-            probs = [f"p{k}_{j} = {self.x_float(p, sc)}" for j, (_, p) in
+            probs = [f"p{k}_{j} = {self.x_prob(p, sc)}" for j, (_, p) in
                      enumerate(c.distribution)]
             value = probs + self._weights(c, k) + ["x = u[iu]", "iu += 1"]
             value += _pick_chain([f"w{k}_{i}" for i in range(n)], f"c{k}",
@@ -784,7 +794,7 @@ class Codegen:
         if c.availability is None:
             return value
         # Availability is its own draw, made first: pick([q, 1 - q]) gives 0 iff x < q.
-        return [f"q{k} = {self.x_float(c.availability, sc)}", "x = u[iu]", "iu += 1",
+        return [f"q{k} = {self.x_prob(c.availability, sc)}", "x = u[iu]", "iu += 1",
                 f"if x < q{k}:"] + indent(value) + ["else:", f"    i{k} = {n}"]
 
     def _weights(self, c: ir.Channel, k: int) -> list[str]:
@@ -799,9 +809,9 @@ class Codegen:
             return []                           # e.g. accuracy 1: nothing is drawn
         lines = []
         if c.accuracy is not None:
-            lines.append(f"a{k} = {self.x_float(c.accuracy, sc)}")
+            lines.append(f"a{k} = {self.x_prob(c.accuracy, sc)}")
         if oracle is not None and oracle.reliability is not None:
-            lines.append(f"a{k} = {self.x_float(oracle.reliability, sc)}")
+            lines.append(f"a{k} = {self.x_prob(oracle.reliability, sc)}")
         if not lines:
             lines.append(f"a{k} = 1.0")          # a draw over one-hot probabilities
         return lines
@@ -810,7 +820,7 @@ class Codegen:
         """Lines setting `w{k}`, the probability of value index `i{k}`."""
         n = len(c.values)
         if c.distribution is not None and c.expr is None:
-            lines = [f"p{k}_{j} = {self.x_float(p, sc)}" for j, (_, p) in
+            lines = [f"p{k}_{j} = {self.x_prob(p, sc)}" for j, (_, p) in
                      enumerate(c.distribution)]
             lines.append(f"w{k} = 0.0")
             for j, (value, _) in enumerate(c.distribution):
@@ -823,7 +833,7 @@ class Codegen:
             else:
                 lines.append(f"w{k} = 1.0 if i{k} == r{k} else 0.0")
         if c.availability is not None:
-            lines += [f"q{k} = {self.x_float(c.availability, sc)}",
+            lines += [f"q{k} = {self.x_prob(c.availability, sc)}",
                       f"if i{k} == {n}:", f"    w{k} = 1.0 - q{k}",
                       "else:", f"    w{k} = w{k} * q{k}"]
         return lines
@@ -1296,6 +1306,14 @@ def put(s, slot, v, f, fid):
         fault(f, fid)
     else:
         s[slot] = v''',
+    "checked_prob": '''\
+@jit
+def checked_prob(p, f, fid):
+    """p when it is a probability; else a fault (and 0.0 in its place)."""
+    if not (0.0 <= p <= 1.0):
+        fault(f, fid)
+        return 0.0
+    return p''',
     "div": '''\
 @jit
 def div(a, b, f, fid):

@@ -20,6 +20,17 @@ class ModelFault(EvalError):
     """The task did something its declarations forbid (a value outside its domain)."""
 
 
+PROBABILITY_FAULT = "a probability outside 0..1"
+
+
+def probability(e, env) -> float:
+    """The value of a probability expression; outside 0..1 (or NaN) it is a fault."""
+    p = float(evaluate(e, env))
+    if not 0.0 <= p <= 1.0:
+        raise ModelFault(f"{PROBABILITY_FAULT} ({p:g})", getattr(e, "span", None))
+    return p
+
+
 @dataclass
 class StepResult:
     state: list[int]
@@ -173,7 +184,7 @@ class Interpreter:
             body = st.then if evaluate(st.cond, env) else st.other
             self.run(body, env_of, cur, pre, draws, action, extra)
         elif isinstance(st, ir.OneOf):
-            probs = [float(evaluate(p, env)) for p, _ in st.branches]
+            probs = [probability(p, env) for p, _ in st.branches]
             body = st.branches[draws.choose(probs)][1]
             self.run(body, env_of, cur, pre, draws, action, extra)
         elif isinstance(st, ir.Every):
@@ -204,7 +215,7 @@ class Interpreter:
             n = hi - lo + 1
             value = lo + draws.choose([1.0 / n] * n)
         else:
-            probs = [float(evaluate(p, env)) for _, p in st.dist]
+            probs = [probability(p, env) for _, p in st.dist]
             value = st.dist[draws.choose(probs)][0]
         self.write(st.target, value, env, cur, st)
 
@@ -242,16 +253,16 @@ class Interpreter:
         if c.distribution is not None and c.expr is None:
             probs = [0.0] * n
             for value, p in c.distribution:
-                probs[c.values.index(int(value.value))] += float(evaluate(p, env))
+                probs[c.values.index(int(value.value))] += probability(p, env)
         else:
             true = self._value_index(c, int(evaluate(c.expr, env)))
             probs = [1.0 if i == true else 0.0 for i in range(n)]
             if c.accuracy is not None:
-                probs = noisy(true, n, float(evaluate(c.accuracy, env)))
+                probs = noisy(true, n, probability(c.accuracy, env))
             if oracle is not None and oracle.reliability is not None:
-                probs = noisy(true, n, float(evaluate(oracle.reliability, env)))
+                probs = noisy(true, n, probability(oracle.reliability, env))
         if c.availability is not None:
-            q = float(evaluate(c.availability, env))
+            q = probability(c.availability, env)
             probs = [p * q for p in probs] + [1.0 - q]
         return probs
 
@@ -265,7 +276,7 @@ class Interpreter:
     def channel_index(self, c: ir.Channel, env, draws, oracle=None) -> int:
         """The observed value index: availability, then the value, as separate draws."""
         if c.availability is not None:
-            q = float(evaluate(c.availability, env))
+            q = probability(c.availability, env)
             if draws.choose([q, 1.0 - q]) == 1:
                 return len(c.values)
             c = replace(c, availability=None)

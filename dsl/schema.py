@@ -706,6 +706,9 @@ def _read(path: str | Path) -> str:
     name = str(path)
     try:
         size = Path(path).stat().st_size
+        if Path(path).exists() and not Path(path).is_file() and not Path(path).is_dir():
+            raise DslError(f"{name} is not a regular file",
+                           hint="give the path of a .yaml file (not a device or a pipe)")
         if size > 4 * MAX_TEXT_CHARS:            # more characters than load_yaml reads
             raise DslError(f"{name}: {size:,} bytes is far too large for a task file",
                            hint=f"ipu reads task files of at most {MAX_TEXT_CHARS:,} "

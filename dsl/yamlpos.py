@@ -425,6 +425,9 @@ def _resolve(ev, span: Span):
     if kind == "bool" and text in _BOOL:
         return _BOOL[text]
     if kind == "int" and _INT.fullmatch(text):
+        if len(text) > 40:       # the kernels hold 64-bit integers: 19 digits
+            raise YamlError(f"an integer of {len(text):,} digits is too large",
+                            span, hint="task integers fit in 64 bits (about 19 digits)")
         return LocInt(_to_int(text), span)
     if kind == "float" and (_FLOAT.fullmatch(text) or text in _SPECIAL_FLOAT):
         return LocFloat(_SPECIAL_FLOAT[text] if text in _SPECIAL_FLOAT else float(text), span)

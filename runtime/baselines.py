@@ -18,7 +18,7 @@ def simulate_random(model, episodes: int, seed: int, max_steps: int = 100_000):
     out = planner_for(model).random_episodes(S0, model.n_actions, oracle_mask(model),
                                              float(model.discount), seed + 104729,
                                              model.n_uniforms, max_steps)
-    return summarize(*out, has_goal=bool(getattr(model, "has_goal", True)))
+    return summarize(model, *out)
 
 
 def simulate_greedy(model, episodes: int, seed: int, particles: int = 300,
@@ -56,5 +56,4 @@ def simulate_greedy(model, episodes: int, seed: int, particles: int = 300,
             if status != passes.RUNNING:
                 final[e] = status
                 break
-    return summarize(disc, steps, final, kept, np.zeros(episodes, np.int64),
-                     has_goal=bool(getattr(model, "has_goal", True)))
+    return summarize(model, disc, steps, final, kept, np.zeros(episodes, np.int64))

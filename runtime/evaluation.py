@@ -16,7 +16,7 @@ import numpy as np
 
 from .particles import initial_particles, support_size
 from .planner import planner_for
-from .simulate import oracle_mask
+from .simulate import oracle_mask, raise_faults
 
 FRESH_SEED = 7_777_777           # apart from planning's and simulate's default streams
 
@@ -58,9 +58,10 @@ def _weighted_episodes(model, graph, S0, W0, seed: int) -> tuple[float, float, f
     of that mean (as for independent draws: an upper bound for stratified copies), and
     the weighted share of episodes that kept every constraint."""
     limit = model.horizon or 1000
-    disc, _, _, kept, _ = planner_for(model).episodes(
+    disc, _, final, kept, _ = planner_for(model).episodes(
         np.ascontiguousarray(S0), graph.action, graph.next, graph.periodic,
         float(model.discount), seed, model.n_uniforms, oracle_mask(model), limit)
+    raise_faults(model, final)
     W = np.asarray(W0) / np.sum(W0)
     mean = float(np.dot(W, disc))
     stderr = float(np.sqrt(np.sum(W * W * (disc - mean) ** 2)))

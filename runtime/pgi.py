@@ -100,6 +100,11 @@ def plan_pgi(model, settings: PGISettings, progress=None, initial=None) -> PlanR
     stochastic task planned for reward from its initial belief when it has at most
     AUTO_FLAT_STATES states."""
     settings.validate()
+    if _periodic(model, settings) and float(model.discount) >= 1:
+        raise SettingsError("a trial of this task never ends (it has neither a goal nor a "
+                            "horizon), so with a discount of 1 every policy's value is "
+                            "unbounded", "give the task a discount below 1 (e.g. -p "
+                            "discount=0.95 where it is a parameter) or a horizon")
     _require_a_legal_action(model, settings, initial)
     flat = _flat_model(model, settings) if initial is None else None
     if flat is not None:

@@ -29,7 +29,20 @@ class Stats:
         return asdict(self)
 
 
-def summarize(disc, steps, final, kept, asked, has_goal: bool) -> Stats:
+def raise_faults(model, final) -> None:
+    """Raise the first model fault any episode met (a negative status other than STUCK),
+    with its task span: a value outside its domain or a probability outside 0..1 is the
+    task's mistake, and numbers computed past it mean nothing."""
+    faults = final[(final < 0) & (final != STUCK)]
+    if len(faults):
+        from ipu.compiler.model import ModelFault
+        code = int(faults[0])
+        raise ModelFault(model.fault(code), code)
+
+
+def summarize(model, disc, steps, final, kept, asked) -> Stats:
+    raise_faults(model, final)
+    has_goal = bool(getattr(model, "has_goal", True))
     n = len(disc)
     sd = float(np.std(disc, ddof=1)) if n > 1 else 0.0
     success = float(np.mean(final == 1)) if has_goal else float("nan")
@@ -46,7 +59,7 @@ def simulate_graph(model, graph: PolicyGraph, episodes: int, seed: int,
     out = planner_for(model).episodes(S0, graph.action, graph.next, graph.periodic,
                                       float(model.discount), seed + 104729, model.n_uniforms,
                                       oracle_mask(model), limit)
-    return summarize(*out, has_goal=bool(getattr(model, "has_goal", True)))
+    return summarize(model, *out)
 
 
 def oracle_mask(model) -> np.ndarray:

@@ -1,5 +1,9 @@
 """Suite-wide test settings."""
 
+import os
+from pathlib import Path
+
+import pytest
 from hypothesis import settings
 
 # The first call of a jitted function compiles it, which can take longer than
@@ -7,3 +11,20 @@ from hypothesis import settings
 # measures numba. Tests that guard against hangs set their own deadline explicitly.
 settings.register_profile("ipu", deadline=None)
 settings.load_profile("ipu")
+
+
+@pytest.fixture(scope="session")
+def shared_cache(tmp_path_factory) -> Path:
+    """One cache of compiled tasks for the whole run, shared by the pytest-xdist workers
+    (the cache is safe between processes), so that a task planned by tests in several
+    files compiles once. IPU_TEST_CACHE_DIR keeps one across runs (faster reruns while
+    working on the tests; it never changes what is tested)."""
+    keep = os.environ.get("IPU_TEST_CACHE_DIR")
+    if keep:
+        return Path(keep)
+    root = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        root = root.parent                      # the run's folder, above each worker's
+    path = root / "ipu-cache"
+    path.mkdir(exist_ok=True)
+    return path

@@ -37,9 +37,9 @@ values = st.one_of(st.sampled_from(ODD),
 
 
 @pytest.fixture(autouse=True)
-def _at_root(monkeypatch, tmp_path_factory):
+def _at_root(monkeypatch, shared_cache):
     monkeypatch.chdir(ROOT)
-    monkeypatch.setenv("IPU_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "fuzz-cache"))
+    monkeypatch.setenv("IPU_CACHE_DIR", str(shared_cache))
 
 
 @settings(max_examples=150, deadline=None,

@@ -27,12 +27,12 @@ ODD_VALUES = [None, True, -1, 0, 2**31, 2**63, 10**30, -(10**30), 1e308, float("
 
 
 @pytest.fixture(scope="module")
-def saved(tmp_path_factory):
+def saved(tmp_path_factory, shared_cache):
     """(policy document, knowledge document) of a plan and a trial."""
     folder = tmp_path_factory.mktemp("saved")
     with pytest.MonkeyPatch.context() as mp:
         mp.chdir(ROOT)
-        mp.setenv("IPU_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "fuzz-cache"))
+        mp.setenv("IPU_CACHE_DIR", str(shared_cache))
         policy, knowledge = folder / "p.json", folder / "k.json"
         assert main(["plan", TASK, *PARAMS, "--length", "4", "--width", "3", "--quiet",
                      "-o", str(policy)]) == 0
@@ -42,9 +42,9 @@ def saved(tmp_path_factory):
 
 
 @pytest.fixture(autouse=True)
-def _at_root(monkeypatch, tmp_path_factory):
+def _at_root(monkeypatch, shared_cache):
     monkeypatch.chdir(ROOT)
-    monkeypatch.setenv("IPU_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "fuzz-cache"))
+    monkeypatch.setenv("IPU_CACHE_DIR", str(shared_cache))
 
 
 def paths_of(doc, prefix=()):

@@ -10,8 +10,8 @@ TASK = "tasks/box_stacking.yaml"
 
 
 @pytest.fixture(scope="session")
-def cache_dir(tmp_path_factory):
-    return tmp_path_factory.mktemp("ipu-cache")
+def cache_dir(shared_cache):
+    return shared_cache
 
 
 @pytest.fixture

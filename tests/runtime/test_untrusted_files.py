@@ -212,3 +212,83 @@ def test_ctrl_c_during_the_imports_ends_without_a_traceback():
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 130, proc.stderr
     assert "Traceback" not in proc.stderr and "interrupted" in proc.stderr
+
+
+# ---------------------------------------------------------------- values the checker accepts
+
+
+def test_a_task_that_never_ends_needs_a_discount_below_one(tmp_path, capsys):
+    refused(["plan", "tasks/tiger.yaml", "-p", "discount=1", "--quiet", "-o",
+             str(tmp_path / "p.json")], capsys, "discount", "unbounded")
+
+
+def test_a_probability_computed_outside_0_1_is_a_model_fault_with_its_line(tmp_path, capsys):
+    # The sensor's accuracy, 0.5 + 0.5 * 2^(-d / half_efficiency), exceeds 1 when the
+    # half-efficiency distance is negative: the kernels and the interpreter both stop.
+    refused(["plan", "tasks/rock_sample.yaml", "-p", "half_efficiency=-1", "--length", "3",
+             "--width", "3", "--iterations", "2", "--particles", "100", "--quiet", "-o",
+             str(tmp_path / "p.json")], capsys, "tasks/rock_sample.yaml:",
+            "a probability outside 0..1")
+    assert not (tmp_path / "p.json").exists()
+
+
+FAULTING = """ipu: 1
+task: faulting
+types:
+  counter:
+    dynamic:
+      v: {type: int in 0..3, default: 0}
+objects:
+  c: {type: counter}
+actions:
+  go:
+    do: [c.v = c.v + 2]
+goal: c.v == 3
+horizon: 4
+"""
+
+
+def test_a_value_outside_its_domain_stops_plan_and_run_with_its_line(tmp_path, capsys):
+    task = tmp_path / "faulting.yaml"
+    task.write_text(FAULTING)
+    refused(["plan", str(task), "--quiet", "-o", str(tmp_path / "p.json")], capsys,
+            "faulting.yaml:11:", "outside the domain of counter.v")
+
+
+EMPTY_TYPE = """ipu: 1
+task: empty_type
+types:
+  a:
+    dynamic:
+      v: {type: int in 0..3, default: 0}
+  b:
+    dynamic:
+      w: {type: int in 0..3, default: 0}
+objects:
+  x: {type: a}
+actions:
+  go:
+    do:
+      - "every u in b: u.w = 1"
+      - x.v = 1
+goal: x.v == 1
+horizon: 2
+"""
+
+
+def test_every_over_a_type_without_objects_compiles_and_does_nothing(tmp_path, capsys):
+    task = tmp_path / "empty.yaml"
+    task.write_text(EMPTY_TYPE)
+    assert main(["compile", str(task)]) == 0
+    assert "internal error" not in capsys.readouterr().err
+
+
+def test_an_integer_of_thousands_of_digits_is_refused(tmp_path, capsys):
+    task = tmp_path / "big.yaml"
+    task.write_text("ipu: 1\ntask: big\nparams:\n  n: {type: int, default: " + "9" * 5000
+                    + "}\ngoal: true\n")
+    refused(["check", str(task)], capsys, "digits")
+
+
+def test_a_device_is_not_read_as_a_task_file(capsys):
+    refused(["check", "/dev/zero"], capsys, "not a regular file")
