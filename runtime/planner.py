@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import hashlib
 import importlib.util
-import os
 import sys
-import tempfile
 from pathlib import Path
+
+from .documents import atomic_write_bytes
 
 _TEMPLATE = Path(__file__).with_name("passes.py")
 _loaded: dict[str, object] = {}
@@ -42,25 +42,14 @@ def planner_for(model):
     path = folder / f"planner_{digest}.py"
     if not path.exists() or path.read_text(encoding="utf-8") != source:
         try:
-            _atomic_write(path, source)
+            atomic_write_bytes(path, source.encode("utf-8"))
         except OSError:                  # a read-only cache: compile in a private folder
             from ipu.compiler.cache import scratch_root
             path = scratch_root() / path.name
-            _atomic_write(path, source)
+            atomic_write_bytes(path, source.encode("utf-8"))
     spec = importlib.util.spec_from_file_location(key, path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[key] = module
     spec.loader.exec_module(module)
     _loaded[key] = module
     return module
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise

@@ -36,6 +36,7 @@ def test_the_exact_policy_as_a_graph_earns_its_value(box_model):
                                                          abs=stats.ci95_discounted_reward + 0.3)
 
 
+@pytest.mark.slow                      # a task compiled of its own: ~30-40 s
 def test_foundation_setting_needs_exactly_n_minus_1_actions(box_model):
     # Boxes of sizes 1..n with the largest as foundation: no exploration is needed.
     model = box_model(boxes=4, setting="foundation")
@@ -58,6 +59,7 @@ def test_impossible_settings_are_refused(box_model, field, value):
         plan_pgi(box_model(boxes=2), settings)
 
 
+@pytest.mark.slow                      # a task compiled of its own: ~30-40 s
 def test_questions_pay_at_height_limit_one(box_model):
     # With a fall above level 1 fatal, asking beats trying (thesis §5.3, E7).
     quiet = box_model(boxes=4, height_limit=1, questions=0)

@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from ipu.cli.main import main
@@ -19,10 +20,21 @@ ROOT = Path(__file__).resolve().parents[2]
 pytestmark = pytest.mark.usefixtures("isolated_cache")
 
 
+@pytest.fixture(scope="module")
+def planned(tmp_path_factory, cache_dir):
+    """The text of one small box-stacking policy, planned once for the module."""
+    out = tmp_path_factory.mktemp("planned") / "p.json"
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("IPU_CACHE_DIR", str(cache_dir))
+        assert main(["plan", TASK, "-p", "boxes=3", *QUICK, "-o", str(out)]) == 0
+    return out.read_text()
+
+
 @pytest.fixture
-def policy(tmp_path):
+def policy(planned, tmp_path):
+    """A copy of the policy each test may damage."""
     out = tmp_path / "p.json"
-    assert main(["plan", TASK, "-p", "boxes=3", *QUICK, "-o", str(out)]) == 0
+    out.write_text(planned)
     return out
 
 
@@ -141,8 +153,7 @@ def test_a_cache_path_that_is_a_file_compiles_into_a_temporary_folder(
     blocker = tmp_path / "a-file"
     blocker.write_text("not a folder")
     monkeypatch.setenv("IPU_CACHE_DIR", str(blocker))
-    assert main(["plan", "tasks/tiger.yaml", "-p", "horizon=2", "--length", "2", "--width",
-                 "2", "--quiet", "-o", str(tmp_path / "t.json")]) == 0
+    assert main(["compile", "tasks/tiger.yaml"]) == 0
     err = capsys.readouterr().err
     assert "cannot be used" in err and "temporary folder" in err
     assert blocker.read_text() == "not a folder"
@@ -222,14 +233,42 @@ def test_a_task_that_never_ends_needs_a_discount_below_one(tmp_path, capsys):
              str(tmp_path / "p.json")], capsys, "discount", "unbounded")
 
 
-def test_a_probability_computed_outside_0_1_is_a_model_fault_with_its_line(tmp_path, capsys):
-    # The sensor's accuracy, 0.5 + 0.5 * 2^(-d / half_efficiency), exceeds 1 when the
-    # half-efficiency distance is negative: the kernels and the interpreter both stop.
-    refused(["plan", "tasks/rock_sample.yaml", "-p", "half_efficiency=-1", "--length", "3",
-             "--width", "3", "--iterations", "2", "--particles", "100", "--quiet", "-o",
-             str(tmp_path / "p.json")], capsys, "tasks/rock_sample.yaml:",
-            "a probability outside 0..1")
-    assert not (tmp_path / "p.json").exists()
+SENSOR = """ipu: 1
+task: sensor
+params:
+  gain: {type: float, default: 0.5}
+types:
+  lamp:
+    dynamic:
+      on: {type: bool, default: false}
+objects:
+  lamp: {type: lamp}
+actions:
+  switch:
+    do: [lamp.on = not lamp.on]
+    observe:
+      bright: {value: lamp.on, accuracy: "0.5 + gain * (2 if lamp.on else 1)"}
+goal: lamp.on
+horizon: 3
+"""
+
+
+def test_a_probability_computed_outside_0_1_is_a_model_fault_with_its_line(tmp_path):
+    # The accuracy reads the state: with gain 0.5 it is 1.5 once the lamp is on. Kernels
+    # and interpreter both stop there, at the accuracy's position.
+    from ipu.compiler import check_task, compile_task
+    from ipu.compiler.check import CheckOptions
+    from ipu.dsl import load_task_text
+    task = check_task(load_task_text(SENSOR, "sensor.yaml"), CheckOptions())
+    model = compile_task(task, SENSOR, cache_dir=tmp_path)
+    s, u = model.sample_initial(1, 0)[0], np.full(max(model.n_uniforms, 1), 0.5)
+    _, _, status = model.kernels.step(s, 0, np.empty_like(s), u)
+    assert status < 0
+    where = "sensor.yaml:15:"
+    assert model.fault_message(status).startswith(where)
+    assert model.fault_message(status).endswith("a probability outside 0..1")
+    assert model.explain_fault(s, 0, u).startswith(where)
+    assert model.explain_fault(s, 0, u).endswith("a probability outside 0..1 (1.5)")
 
 
 FAULTING = """ipu: 1
