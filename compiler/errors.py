@@ -55,8 +55,8 @@ class CheckWarning(TaskWarning):
     pass
 
 
-def _same(a: TaskError, b: TaskError) -> bool:
-    return type(a) is type(b) and a.message == b.message and a.span == b.span
+def _identity(err: TaskError) -> tuple:
+    return type(err), err.message, err.span
 
 
 class Diagnostics:
@@ -65,11 +65,13 @@ class Diagnostics:
     def __init__(self):
         self.errors: list[TaskError] = []
         self.warnings: list[TaskWarning] = []
+        self._seen: set = set()
 
     def error(self, err: TaskError) -> None:
         # A derived expression used in several places fails once per use; say it once.
-        if isinstance(err, CascadeError) or any(_same(err, e) for e in self.errors):
+        if isinstance(err, CascadeError) or _identity(err) in self._seen:
             return
+        self._seen.add(_identity(err))
         self.errors.append(err)
 
     def warn(self, message: str, span=None, hint=None) -> None:
