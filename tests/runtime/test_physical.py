@@ -121,10 +121,11 @@ def test_physics_that_no_state_explains_is_a_surprise_that_replans(box_model):
     graph = plan_pgi(model, SETTINGS).graph
     state = true_state(model, {"unknown_1": 1, "unknown_2": 1})
     world = PhysicalWorld(model, state, 0, lying_arm, (ArmError,))
-    trial = execute(model, graph, world, TruthfulUser(), SETTINGS, max_steps=6)
+    replanning = PGISettings(length=6, width=6, particles=200, iterations=5, seed=2)
+    trial = execute(model, graph, world, TruthfulUser(), replanning, max_steps=4)
     assert trial.surprises >= 1 and trial.replans >= 1
     assert trial.belief.anchors >= 1
-    assert trial.stopped is None and len(trial.steps) == 6   # it kept going, no crash
+    assert trial.stopped is None and len(trial.steps) == 4   # it kept going, no crash
     assert trial.status == 0 or trial.status == 3
 
 

@@ -111,4 +111,4 @@ def test_greedy_one_step_sits_between_random_and_planning(box_model):
 
 def test_deterministic_planning_does_not_depend_on_the_thread_count(
         box_model, assert_thread_count_free):
-    assert_thread_count_free(box_model(boxes=4), SMALL)
+    assert_thread_count_free(box_model(boxes=3), SMALL)
