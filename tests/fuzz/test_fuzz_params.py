@@ -55,10 +55,7 @@ def test_any_parameter_value_checks_or_is_refused(data, capsys):
     assert "internal error" not in err
 
 
-@settings(max_examples=12, deadline=None,
-          suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(data=st.data())
-def test_planning_with_an_accepted_value_never_fails_inside(data, capsys, tmp_path):
+def _plan_with_an_accepted_value(data, capsys, tmp_path):
     task = data.draw(st.sampled_from(PLANNABLE))
     name = data.draw(st.sampled_from(NAMES[task]))
     value = data.draw(st.sampled_from(ODD))
@@ -70,3 +67,20 @@ def test_planning_with_an_accepted_value_never_fails_inside(data, capsys, tmp_pa
     err = capsys.readouterr().err
     assert status in (0, 2), err
     assert "internal error" not in err
+
+
+# Each accepted value is a task compiled of its own (up to half a minute): few examples
+# by default, more with the slow checks.
+@settings(max_examples=6, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_planning_with_an_accepted_value_never_fails_inside(data, capsys, tmp_path):
+    _plan_with_an_accepted_value(data, capsys, tmp_path)
+
+
+@pytest.mark.slow
+@settings(max_examples=40, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_planning_with_more_accepted_values_never_fails_inside(data, capsys, tmp_path):
+    _plan_with_an_accepted_value(data, capsys, tmp_path)

@@ -4,7 +4,7 @@ short) is refused with exit 2 in our words, never an internal error or a signal,
 `ipu run --knowledge` leaves a damaged knowledge file as it was.
 
 One small policy of the parcel-sorting task (one parcel of hidden weight) is planned
-once, and one trial keeps what it learnt; every example mutates a copy. The default run is bounded; `-m slow` runs more examples.
+once, and one trial keeps what it learnt; every example (100 a run) mutates a copy.
 """
 
 from __future__ import annotations
