@@ -56,22 +56,24 @@ def errors_of(exc: BaseException) -> list[TaskError]:
     return list(exc.errors) if isinstance(exc, TaskErrors) else [exc]
 
 
+def _print_first(items, stream, what: str) -> None:
+    """The first MAX_SHOWN errors or warnings, and how many more there are."""
+    for item in items[:MAX_SHOWN]:
+        print(render_error(item), file=stream)
+    if len(items) > MAX_SHOWN:
+        print(f"... and {len(items) - MAX_SHOWN:,} more{what}", file=stream)
+
+
 def print_errors(exc: BaseException, stream=None) -> None:
     stream = stream or sys.stderr
     errs = errors_of(exc)
-    for err in errs[:MAX_SHOWN]:
-        print(render_error(err), file=stream)
-    if len(errs) > MAX_SHOWN:
-        print(f"... and {len(errs) - MAX_SHOWN:,} more", file=stream)
+    _print_first(errs, stream, "")
     if len(errs) > 1:
         print(f"{len(errs):,} errors", file=stream)
 
 
 def print_warnings(warnings, stream=None) -> None:
-    for w in warnings[:MAX_SHOWN]:
-        print(render_error(w), file=stream or sys.stderr)
-    if len(warnings) > MAX_SHOWN:
-        print(f"... and {len(warnings) - MAX_SHOWN:,} more warnings", file=stream or sys.stderr)
+    _print_first(warnings, stream or sys.stderr, " warnings")
 
 
 def bad_input(message: str, hint: str | None = None) -> int:

@@ -271,7 +271,7 @@ class Model:
         mask = np.zeros(self.n_actions, np.bool_)
         code = self.kernels.legal_all(np.ascontiguousarray(s, np.int32), mask)
         if code < 0:
-            raise ModelFault(self.fault(code), int(code))
+            raise self.fault_error(code)
         return mask
 
     # ------------------------------------------------------------ faults
@@ -282,6 +282,10 @@ class Model:
         if not 0 <= fid < len(self.faults):
             raise ValueError(f"{status} is not a fault status of this model")
         return self.faults[fid]
+
+    def fault_error(self, status: int) -> ModelFault:
+        """The ModelFault to raise for a negative status, with its task span."""
+        return ModelFault(self.fault(status), int(status))
 
     def fault_message(self, status: int) -> str:
         f = self.fault(status)

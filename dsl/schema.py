@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import difflib
 import re
+import stat
 from contextvars import ContextVar
 from pathlib import Path
 from typing import Annotated, Any, ClassVar, NamedTuple, Union
@@ -705,10 +706,11 @@ def _validate(model: type[Spec], data: LocDict, label: str):
 def _read(path: str | Path) -> str:
     name = str(path)
     try:
-        size = Path(path).stat().st_size
-        if Path(path).exists() and not Path(path).is_file() and not Path(path).is_dir():
+        info = Path(path).stat()
+        if not (stat.S_ISREG(info.st_mode) or stat.S_ISDIR(info.st_mode)):
             raise DslError(f"{name} is not a regular file",
                            hint="give the path of a .yaml file (not a device or a pipe)")
+        size = info.st_size
         if size > 4 * MAX_TEXT_CHARS:            # more characters than load_yaml reads
             raise DslError(f"{name}: {size:,} bytes is far too large for a task file",
                            hint=f"ipu reads task files of at most {MAX_TEXT_CHARS:,} "

@@ -62,8 +62,7 @@ def model_step(model, state, action: int, seed: int, k: int):
     out = np.empty_like(state)
     obs, reward, status = kernels.step(state, int(action), out, u)
     if status < 0:
-        from ipu.compiler.model import ModelFault
-        raise ModelFault(model.fault(status), int(status))
+        raise model.fault_error(status)
     return out, int(obs), float(reward), int(status)
 
 

@@ -35,9 +35,7 @@ def raise_faults(model, final) -> None:
     task's mistake, and numbers computed past it mean nothing."""
     faults = final[(final < 0) & (final != STUCK)]
     if len(faults):
-        from ipu.compiler.model import ModelFault
-        code = int(faults[0])
-        raise ModelFault(model.fault(code), code)
+        raise model.fault_error(faults[0])
 
 
 def summarize(model, disc, steps, final, kept, asked) -> Stats:

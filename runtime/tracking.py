@@ -75,8 +75,7 @@ class ParticleBelief:
             states, weights, int(action), int(obs), self._stream(), depth,
             self.model.n_uniforms)
         if fault < 0:
-            from ipu.compiler.model import ModelFault
-            raise ModelFault(self.model.fault(fault), int(fault))
+            raise self.model.fault_error(fault)
         if seen is not None:
             differs = (after[:, self.observable] != seen[self.observable]).any(axis=1)
             w = np.where(differs, 0.0, w)
