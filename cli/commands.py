@@ -75,6 +75,21 @@ def count(lo: int, hi: int):
 MAX_SEED = 2**63 - 1            # seeds become uint64 in the kernels; sums of them int64
 
 
+def seconds(lo: float, hi: float):
+    """An argparse type: a duration in seconds, lo < value <= hi."""
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            value = float("nan")
+        if not lo < value <= hi:
+            raise argparse.ArgumentTypeError(f"expected seconds in ({lo:g}, {hi:g}], "
+                                             f"not '{text}'")
+        return value
+    parse.__name__ = "seconds"
+    return parse
+
+
 def seed(text: str) -> int:
     """An argparse type: an integer seed in 0..2^63-1."""
     try:

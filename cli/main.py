@@ -26,7 +26,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = Parser(prog="ipu", description="Interactive planning under uncertainty: check, "
                "compile and plan robot manipulation tasks written in YAML.",
                epilog="example: ipu check tasks/box_stacking.yaml -p boxes=5")
-    from . import agreement_cmd, commands, compile_cmd, export_cmd, plan_cmd, run_cmd
+    from . import (agreement_cmd, bridge_cmd, commands, compile_cmd, export_cmd, plan_cmd,
+                   run_cmd)
     p.add_argument("--version", action="version", version=f"ipu {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     commands.add_check(sub)
@@ -35,6 +36,7 @@ def build_parser() -> argparse.ArgumentParser:
     plan_cmd.add_simulate(sub)
     plan_cmd.add_graph(sub)
     run_cmd.add_run(sub)
+    bridge_cmd.add_bridge(sub)
     agreement_cmd.add_agreement(sub)
     export_cmd.add_export(sub)
     commands.add_schema(sub)

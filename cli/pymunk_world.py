@@ -13,18 +13,24 @@ def world_settings(binding, **overrides) -> WorldSettings:
     return WorldSettings(**{k: v for k, v in given.items() if v is not None})
 
 
+def scene_of(binding, bodies, unit: float, **overrides):
+    """(specs, placements, settings) in metres for the task's bodies (task units). Unless
+    overridden, the arm reaches as far as the widest tower the bodies could build leans,
+    and storage starts just beyond that, so pictures stay close to the tower."""
+    specs = [BodySpec(b.name, b.width * unit, b.height * unit, b.shell_mass, b.point_mass,
+                      b.point_x * unit, b.point_y * unit, b.fixed) for b in bodies]
+    places = [Placement(b.name, b.level, b.x * unit) for b in bodies if b.level >= 0]
+    total, widest = sum(s.width for s in specs), max(s.width for s in specs)
+    near = {"reach": (-total, total + widest), "storage_x": -total - widest / 2}
+    return specs, places, world_settings(binding, **{**near, **overrides})
+
+
 def arm_factory(binding, **overrides):
-    """``make_arm(bodies, unit)`` for runtime.physical.PhysicalWorld. Unless overridden,
-    the arm reaches as far as the widest tower the bodies could build leans, and storage
-    starts just beyond that, so pictures stay close to the tower."""
+    """``make_arm(bodies, unit)`` for runtime.physical.PhysicalWorld: a simulated arm on
+    a pymunk world laid out as `scene_of` says."""
 
     def make_arm(bodies, unit: float) -> SimArm:
-        specs = [BodySpec(b.name, b.width * unit, b.height * unit, b.shell_mass, b.point_mass,
-                          b.point_x * unit, b.point_y * unit, b.fixed) for b in bodies]
-        places = [Placement(b.name, b.level, b.x * unit) for b in bodies if b.level >= 0]
-        total, widest = sum(s.width for s in specs), max(s.width for s in specs)
-        near = {"reach": (-total, total + widest), "storage_x": -total - widest / 2}
-        settings = world_settings(binding, **{**near, **overrides})
+        specs, places, settings = scene_of(binding, bodies, unit, **overrides)
         return SimArm(BoxWorld(specs, places, settings))
     return make_arm
 

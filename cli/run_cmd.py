@@ -4,11 +4,14 @@ tracking the belief, replanning when the graph cannot be followed; keep what was
 from __future__ import annotations
 
 import json
+import os
+import select
 import sys
+import time
 from pathlib import Path
 
 from .plan_cmd import load_policy_model
-from .commands import seed, unwritable
+from .commands import seconds, seed, unwritable
 from .report import EXIT_OK, bad_input
 
 
@@ -23,10 +26,20 @@ def add_run(sub) -> None:
                        epilog="example: ipu run p.json --world pymunk --render run.gif "
                        "--hidden unknown_1.coin=1 --knowledge k.json --log run.jsonl")
     p.add_argument("policy", metavar="POLICY")
-    p.add_argument("--world", choices=("model", "pymunk"), default="model",
+    p.add_argument("--world", default="model", metavar="model|pymunk|tcp://HOST:PORT",
                    help="model: the task's own model; pymunk: 2D physics with a simulated "
-                   "arm, as the task's world: section binds it. Hidden values come from "
-                   "--hidden or are sampled from the policy's initial belief")
+                   "arm, as the task's world: section binds it; tcp://HOST:PORT: a robot "
+                   "bridge speaking the link protocol (docs/hardware.md; ipu bridge runs "
+                   "a simulated one). Hidden values come from --hidden or are sampled "
+                   "from the policy's initial belief")
+    p.add_argument("--token", default=os.environ.get("IPU_BRIDGE_TOKEN"), metavar="T",
+                   help="tcp world: the bridge's shared token (default: $IPU_BRIDGE_TOKEN)")
+    p.add_argument("--command-timeout", type=seconds(0, 3600), default=30.0, metavar="S",
+                   help="tcp world: seconds one attempt at an arm command may take before "
+                   "it is sent again (default 30)")
+    p.add_argument("--answer-timeout", type=seconds(0, 86_400), metavar="S",
+                   help="terminal user: a question not answered within S seconds is "
+                   "counted as asked and answered with nothing")
     p.add_argument("--render", metavar="FILE.gif|FILE.png",
                    help="pymunk world: draw the world after every step (an animated GIF, "
                    "or a PNG sheet of all frames)")
@@ -47,22 +60,22 @@ def add_run(sub) -> None:
 
 
 def run_run(args) -> int:
-    from ipu.runtime.execute import ModelWorld, execute
-    from ipu.runtime.knowledge import (PHYSICAL_DOUBT, read_knowledge, static_hidden_slots,
-                                       with_doubt, write_knowledge)
+    from ipu.hardware import ArmError
+    from ipu.runtime.knowledge import read_knowledge
     from ipu.runtime.pgi import PGISettings, SettingsError
-    from ipu.runtime.documents import atomic_write_bytes
+    from ipu.runtime.documents import JsonLinesLog
+    from ipu.runtime.execute import TerminalUser, execute
     from ipu.runtime.tracking import ImpossibleHistory
     doc, graph, model = load_policy_model(args.policy, args.task, args.prefs)
     if doc["solver"]["name"] in ("random", "greedy"):
         return bad_input(f"{args.policy}: the {doc['solver']['name']} baseline has no graph to "
                     "run", "ipu simulate runs baselines; plan with --solver pgi to run")
     try:
-        user = _user(args.user, args.seed)
+        user = _user(args.user, args.seed, args.answer_timeout)
         state = _true_state(model, args.hidden, args.seed)
+        problem = _unusable_outputs(args, model)
     except ValueError as exc:
         return bad_input(*exc.args)
-    problem = _unusable_outputs(args, model)
     if problem:
         return bad_input(*problem)
     trials = read_knowledge(args.knowledge, model)[1] if args.knowledge else 0
@@ -71,26 +84,32 @@ def run_run(args) -> int:
     except SettingsError as exc:
         return bad_input(f"{args.policy}: solver.settings: {exc}",
                          "plan again with `ipu plan TASK -o FILE`")
-    world = ModelWorld(model, state, args.seed) if args.world == "model" else \
-        _pymunk_world(model, state, args.seed)
+    try:
+        world = _world(args, model, state)
+    except ArmError as exc:                      # the robot bridge is unreachable or refuses
+        return bad_input(f"--world {args.world}: {exc}", "is the bridge running and is this "
+                         "its address? `ipu bridge --port P` starts a simulated one")
+    if isinstance(user, TerminalUser):
+        user.state = world.observed
     frames = _frames(world) if args.render else None
-    show = _steps(None if args.json else _printer(model), frames)
+    log = JsonLinesLog(Path(args.log)) if args.log else None
+    show = _steps(None if args.json else _printer(model), frames,
+                  log.write if log else None)
     try:
         trial = execute(model, graph, world, user, settings, args.seed, on_step=show)
+    except KeyboardInterrupt:
+        return _interrupted(world, log)
     except ImpossibleHistory as exc:
         return bad_input(str(exc), "the answers contradict each other or the task's model")
     except NoAnswer as exc:
         return bad_input(*exc.args)
     except SettingsError as exc:                   # the policy's own settings are unusable
         return bad_input(f"replanning during the trial: {exc}", exc.hint)
-    if args.log:
-        lines = "".join(json.dumps(step, sort_keys=True) + "\n" for step in trial.steps)
-        atomic_write_bytes(Path(args.log), lines.encode("utf-8"))
-    if args.knowledge and (trial.status != 0 or trial.stopped):
-        learnt = trial.belief.marginals(static_hidden_slots(model))
-        if not world.follows_model:
-            learnt = with_doubt(model, learnt, PHYSICAL_DOUBT)
-        write_knowledge(args.knowledge, model, learnt, trials + 1)
+    finally:
+        if log:
+            log.close()
+    _close(world)
+    _keep_knowledge(args, model, world, trial, trials)
     if frames is not None:
         frames.save(args.render)
     if trial.stopped:
@@ -108,12 +127,64 @@ def run_run(args) -> int:
     return EXIT_OK
 
 
-def _pymunk_world(model, state, seed: int):
+def _keep_knowledge(args, model, world, trial, trials: int) -> None:
+    """What the trial learnt, with how it went, when it ended or stopped."""
+    from ipu.runtime.knowledge import (PHYSICAL_DOUBT, static_hidden_slots, with_doubt,
+                                       write_knowledge)
+    if not args.knowledge or (trial.status == 0 and not trial.stopped):
+        return
+    learnt = trial.belief.marginals(static_hidden_slots(model))
+    if not world.follows_model:
+        learnt = with_doubt(model, learnt, PHYSICAL_DOUBT)
+    outcome = "stopped" if trial.stopped else "goal" if trial.success else "failed"
+    write_knowledge(args.knowledge, model, learnt, trials + 1, {
+        "world": args.world, "outcome": outcome, "actions": trial.actions,
+        "questions": trial.questions, "unanswered": trial.unanswered,
+        "surprises": trial.surprises, "stopped": trial.stopped})
+
+
+def _interrupted(world, log) -> int:
+    """Ctrl-C during a trial: the arm goes home, the log keeps the steps taken."""
+    arm = getattr(world, "arm", None)
+    said = ""
+    if arm is not None:
+        try:
+            home = getattr(arm, "halt", None) or arm.home
+            said = "; the arm was sent home" if home() is not False else \
+                "; the arm did not confirm going home"
+        except Exception as exc:                 # noqa: BLE001 - reported, never raised
+            said = f"; the arm could not be sent home: {exc}"
+        _close(world)
+    if log:
+        log.close()
+        said += f"; {log.path} holds the {log.lines} steps taken"
+    print(f"ipu run: interrupted{said}", file=sys.stderr)
+    return 130
+
+
+def _close(world) -> None:
+    close = getattr(getattr(world, "arm", None), "close", None)
+    if close:
+        close()
+
+
+def _world(args, model, state):
+    from ipu.runtime.execute import ModelWorld
+    if args.world == "model":
+        return ModelWorld(model, state, args.seed)
     from ipu.hardware import ArmError
     from ipu.runtime.physical import PhysicalWorld
+    if args.world == "pymunk":
+        from .pymunk_world import arm_factory
+        make_arm = arm_factory(model.task.world)
+    else:
+        from ipu.hardware.tcp_arm import LinkSettings
 
-    from .pymunk_world import arm_factory
-    return PhysicalWorld(model, state, seed, arm_factory(model.task.world), (ArmError,))
+        from .tcp_world import parse_address, tcp_arm_factory
+        host, port = parse_address(args.world)
+        link = LinkSettings(command_timeout=args.command_timeout, token=args.token)
+        make_arm = tcp_arm_factory(model.task.world, host, port, link)
+    return PhysicalWorld(model, state, args.seed, make_arm, (ArmError,))
 
 
 def _frames(world):
@@ -132,12 +203,19 @@ def _steps(*callbacks):
 
 
 def _unusable_outputs(args, model):
-    """(message, hint) when an option cannot work, found before the trial starts."""
-    if args.world == "pymunk" and model.task.world is None:
+    """(message, hint) when an option cannot work, found before the trial starts;
+    ValueError (message, hint) for an address that is not one."""
+    if args.world not in ("model", "pymunk"):
+        from .tcp_world import parse_address
+        parse_address(args.world)
+    if args.world != "model" and model.task.world is None:
         return (f"{model.task.file}: task {model.task.name} has no world: section, so it "
-                "cannot run in the pymunk world", "add a world: section that binds its "
+                f"cannot run in a physical world ({args.world})", "add a world: section that binds its "
                 "bodies and arm motions (docs/language.md, 'The physical world'), or run "
                 "with --world model")
+    if args.answer_timeout is not None and args.user != "terminal":
+        return ("--answer-timeout is for a person at the terminal",
+                "add --user terminal, or drop --answer-timeout")
     if args.render and args.world != "pymunk":
         return ("--render draws the pymunk world; the model world has no pictures",
                 "add --world pymunk, or drop --render (ipu graph draws the policy)")
@@ -150,12 +228,13 @@ def _unusable_outputs(args, model):
     return None
 
 
-def _user(text: str, seed: int):
+def _user(text: str, seed: int, answer_timeout: float | None = None):
     from ipu.runtime.execute import NoisyUser, TerminalUser, TruthfulUser
     if text == "truthful":
         return TruthfulUser()
     if text == "terminal":
-        return TerminalUser(ask=_ask, say=lambda line: print(line, file=sys.stderr))
+        return TerminalUser(ask=lambda prompt: _ask(prompt, answer_timeout),
+                            say=lambda line: print(line, file=sys.stderr))
     if text.startswith("noisy:"):
         try:
             p = float(text[len("noisy:"):])
@@ -171,14 +250,27 @@ class NoAnswer(Exception):
     """(message, hint): the person at the terminal gave no answer."""
 
 
-def _ask(prompt: str) -> str:
+def _ask(prompt: str, timeout: float | None) -> str:
+    """One line typed on standard input, read from its file descriptor (so that nothing
+    waits unseen in a buffer while the clock runs); AnswerTimeout when none came."""
+    from ipu.runtime.users import AnswerTimeout
     sys.stderr.write(prompt)
     sys.stderr.flush()
-    line = sys.stdin.readline()
-    if not line:
-        raise NoAnswer("no answer: standard input ended", "answer on the terminal, or "
-                         "use --user truthful")
-    return line
+    fd, line = sys.stdin.fileno(), b""
+    deadline = None if timeout is None else time.monotonic() + timeout
+    while not line.endswith(b"\n"):
+        wait = None if deadline is None else max(deadline - time.monotonic(), 0.0)
+        if not select.select([fd], [], [], wait)[0]:
+            sys.stderr.write("\n")
+            raise AnswerTimeout(timeout)
+        chunk = os.read(fd, 1)
+        if not chunk:
+            if line:
+                break
+            raise NoAnswer("no answer: standard input ended", "answer on the terminal, or "
+                           "use --user truthful")
+        line += chunk
+    return line.decode("utf-8", "replace")
 
 
 def _true_state(model, text: str, seed: int):
@@ -243,7 +335,8 @@ def _summary(model, trial, args) -> dict:
     return {"success": trial.success, "actions": trial.actions,
             "questions": trial.questions, "fallen": totals.get("fallen"),
             "discounted_reward": round(trial.discounted_reward, 9),
-            "replans": trial.replans, "surprises": trial.surprises,
+            "unanswered": trial.unanswered, "replans": trial.replans,
+            "surprises": trial.surprises,
             "status": status, "stopped": trial.stopped, "world": args.world,
             "log": args.log, "knowledge": args.knowledge, "render": args.render,
             "totals": totals}

@@ -121,6 +121,10 @@ def _oracle(body, typer: Typer, ctx, name, span) -> ir.Oracle:
                          "unobservable properties")
     rel = _probability(body.reliability, typer, span, "reliability")
     avail = _probability(body.availability, typer, span, "availability")
+    if avail is not None and avail.value == 1.0:
+        # A person who always answers: no "no answer" symbol and no draw, so that a task
+        # declaring availability stays deterministic while it is 1 (as reliability 1 does).
+        avail = None
     return ir.Oracle(target, rel, avail)
 
 

@@ -33,6 +33,7 @@ class ArmResult:
     brushed: tuple[str, ...]
     at_rest: bool
     sim_time: float
+    note: str | None = None          # what the arm could not vouch for (a robot link's doubt)
 
 
 @typing.runtime_checkable

@@ -80,6 +80,24 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
         raise
 
 
+class JsonLinesLog:
+    """One JSON line per record, flushed and fsynced as it is written: a run that dies
+    or is interrupted leaves every record it wrote, each one whole."""
+
+    def __init__(self, path: Path):
+        self.path, self.lines = Path(path), 0
+        self._file = open(self.path, "w", encoding="utf-8")
+
+    def write(self, record: dict) -> None:
+        self._file.write(json.dumps(record, sort_keys=True) + "\n")
+        self._file.flush()
+        os.fsync(self._file.fileno())
+        self.lines += 1
+
+    def close(self) -> None:
+        self._file.close()
+
+
 def new_file_mode() -> int:
     umask = os.umask(0)
     os.umask(umask)

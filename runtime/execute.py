@@ -5,7 +5,10 @@ The executor follows the graph observation by observation and keeps a particle b
 the graph runs out of layers, when the observation leads to a node the plan never
 reached (no particle was there, so its action was never fitted), when the next action
 is not legal in every state the belief holds possible, or when no particle predicted
-what was seen. Questions go to a ``User``; a world knows nothing of the graph.
+what was seen. Questions go to a ``User`` (runtime/users.py); a question nobody
+answers is counted as asked, teaches the belief nothing, and follows the plan's own
+"no answer" branch when the task declares availability (else the executor replans). A
+world knows nothing of the graph.
 
 A world has ``step(action) -> (obs, reward, status)`` and ``observed()``, the state it
 now shows (only its observable slots are read); after a step its ``surprise`` may say
@@ -24,7 +27,9 @@ import numpy as np
 
 from .pgi import PGISettings, SettingsError, plan_pgi
 from .rng import uniform
-from .tracking import ParticleBelief
+from .tracking import NO_ANSWER, ParticleBelief
+from .users import (NoisyUser, TerminalUser, TruthfulUser, answers_of,  # noqa: F401
+                    no_answer_symbol, question_text)
 
 RUNNING, GOAL = 0, 1
 
@@ -66,65 +71,6 @@ def model_step(model, state, action: int, seed: int, k: int):
     return out, int(obs), float(reward), int(status)
 
 
-class TruthfulUser:
-    """Answers as the world does (the task's own reliability and availability)."""
-
-    def answer(self, model, action: int, world_obs: int) -> int:
-        return world_obs
-
-
-class NoisyUser:
-    """Right with probability p; otherwise one of the other possible answers."""
-
-    def __init__(self, p: float, seed: int):
-        self.p, self.rng = p, np.random.default_rng([seed, 17])
-
-    def answer(self, model, action: int, world_obs: int) -> int:
-        if self.rng.random() < self.p:
-            return world_obs
-        others = [o for o in answers_of(model, action) if o != world_obs]
-        return int(self.rng.choice(others)) if others else world_obs
-
-
-class TerminalUser:
-    """A person at a terminal picks the answer from a numbered list."""
-
-    def __init__(self, ask=input, say=print):
-        self.ask, self.say = ask, say
-
-    def answer(self, model, action: int, world_obs: int) -> int:
-        options = answers_of(model, action)
-        self.say(f"The robot asks: {question_text(model, action)}")
-        for i, o in enumerate(options, 1):
-            self.say(f"  {i}. {model.describe_obs(o)}")
-        while True:
-            text = self.ask(f"answer 1-{len(options)}: ").strip()
-            if text.isdigit() and 1 <= int(text) <= len(options):
-                return options[int(text) - 1]
-            self.say(f"please type a number from 1 to {len(options)}")
-
-
-def question_text(model, action: int) -> str:
-    """'what is the coin of unknown_1?' for an oracle on an argument's property, else
-    the action's name."""
-    ground = model.task.ground_actions[int(action)]
-    schema = model.task.actions[ground.schema]
-    target = schema.oracle.target if schema.oracle else None
-    names = [v.name for v, _ in schema.params]
-    var = getattr(getattr(target, "obj", None), "name", None)
-    if var in names:
-        index = ground.args[names.index(var)]
-        return f"what is the {target.prop} of {model.task.objects[index].name}?"
-    return model.describe_action(action)
-
-
-def answers_of(model, action: int) -> list[int]:
-    """The observation symbols an action can produce (its signature's block)."""
-    schema = model.task.ground_actions[int(action)].schema
-    sig = model.alphabet.signature_of(schema)
-    return list(range(sig.offset, sig.offset + sig.size))
-
-
 @dataclass
 class Trial:
     steps: list = field(default_factory=list)      # one dict per action (the log)
@@ -146,6 +92,10 @@ class Trial:
     @property
     def questions(self) -> int:
         return sum(1 for s in self.steps if s["question"])
+
+    @property
+    def unanswered(self) -> int:
+        return sum(1 for s in self.steps if not s.get("answered", True))
 
 
 def execute(model, graph, world, user, settings: PGISettings, seed: int = 0,
@@ -175,16 +125,21 @@ def execute(model, graph, world, user, settings: PGISettings, seed: int = 0,
         except WorldStop as exc:
             trial.stopped = str(exc)
             break
-        question = bool(model.is_oracle[a])
+        question, answered = bool(model.is_oracle[a]), True
         if question:
             obs = user.answer(model, a, obs)
-        expected = belief.update(a, obs, world.observed(), reanchor)
+            answered = obs is not None
+        expected = belief.update(a, obs if answered else NO_ANSWER, world.observed(),
+                                 reanchor)
         odd = getattr(world, "surprise", None)        # e.g. bodies still moving when read
         trial.surprises += (not expected) or odd is not None
         trial.discounted_reward += gamma ** t * reward
+        if not answered:          # the plan's own "no answer" branch, when it has one
+            obs = no_answer_symbol(model, a)
         record = {"t": t, "layer": layer, "node": q, "action": model.describe_action(a),
-                  "observation": model.describe_obs(obs), "reward": reward,
-                  "status": status, "question": question, "replanned": why,
+                  "observation": "no answer" if obs is None else model.describe_obs(obs),
+                  "reward": reward, "status": status, "question": question,
+                  "answered": answered, "replanned": why,
                   "belief": _named(belief.marginals())}
         if hasattr(world, "last_step"):
             record["world"] = world.last_step
@@ -194,7 +149,8 @@ def execute(model, graph, world, user, settings: PGISettings, seed: int = 0,
         if status != RUNNING:
             trial.status = status
             break
-        why = _next_node(graph, layer, q, obs, expected) or odd
+        why = "nobody answered the question" if obs is None else \
+            _next_node(graph, layer, q, obs, expected) or odd
         if why is None:
             layer, q = _advance(graph, layer, q, obs)
     return trial

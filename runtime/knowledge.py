@@ -33,6 +33,23 @@ class KnowledgeError(InputFileError):
 Probability = Annotated[float, Field(ge=0, le=1)]
 
 
+Count = Annotated[int, Field(ge=0, le=2**63 - 1)]
+Text = Annotated[str, Field(max_length=20_000)]
+
+
+class LastTrial(BaseModel):
+    """How the trial that wrote the file went (for people; planning never reads it)."""
+
+    model_config = ConfigDict(strict=True, extra="forbid")
+    world: Text
+    outcome: Literal["goal", "failed", "stopped"]
+    actions: Count
+    questions: Count
+    unanswered: Count = 0
+    surprises: Count = 0
+    stopped: Text | None = None
+
+
 class KnowledgeFile(BaseModel):
     model_config = ConfigDict(strict=True, extra="forbid")
     format: Literal[FORMAT]
@@ -40,6 +57,7 @@ class KnowledgeFile(BaseModel):
     task: str
     trials: Annotated[int, Field(ge=0, le=2**63 - 1)] = 0
     marginals: dict[str, dict[str, Probability]]
+    last_trial: LastTrial | None = None
 
 
 def static_hidden_slots(model) -> list[int]:
@@ -53,12 +71,17 @@ def static_hidden_slots(model) -> list[int]:
     return out
 
 
-def knowledge_document(model, marginals: dict, trials: int) -> dict:
-    """``marginals``: slot name ("box_1.coin") -> {value: probability}."""
-    return {"format": FORMAT, "version": VERSION, "task": model.task.name,
-            "trials": trials,
-            "marginals": {name: {str(v): p for v, p in dist.items()}
-                          for name, dist in sorted(marginals.items())}}
+def knowledge_document(model, marginals: dict, trials: int,
+                       last_trial: dict | None = None) -> dict:
+    """``marginals``: slot name ("box_1.coin") -> {value: probability}; ``last_trial``:
+    the fields of LastTrial."""
+    doc = {"format": FORMAT, "version": VERSION, "task": model.task.name,
+           "trials": trials,
+           "marginals": {name: {str(v): p for v, p in dist.items()}
+                         for name, dist in sorted(marginals.items())}}
+    if last_trial is not None:
+        doc["last_trial"] = LastTrial(**last_trial).model_dump()
+    return doc
 
 
 # What a trial in a physical world learnt is held with this much doubt: physics can
@@ -79,8 +102,10 @@ def with_doubt(model, marginals: dict, share: float) -> dict:
     return out
 
 
-def write_knowledge(path, model, marginals: dict, trials: int) -> None:
-    text = json.dumps(knowledge_document(model, marginals, trials), indent=1, sort_keys=True)
+def write_knowledge(path, model, marginals: dict, trials: int,
+                    last_trial: dict | None = None) -> None:
+    text = json.dumps(knowledge_document(model, marginals, trials, last_trial), indent=1,
+                      sort_keys=True)
     atomic_write_bytes(Path(path), (text + "\n").encode("utf-8"))
 
 

@@ -70,6 +70,8 @@ class PhysicalWorld:
         seen[self.model.layout.status] = status
         if not result.at_rest:
             notes.append("bodies were still moving when the settling time ran out")
+        if getattr(result, "note", None):          # e.g. a robot link that lost track
+            notes.append(result.note)
         self.surprise = "; ".join(notes) or None
         self.last_step = {"motion": motion.primitive, "body": motion.body,
                           "x": motion.x, "fell": dict(result.fell),
@@ -78,10 +80,14 @@ class PhysicalWorld:
                           "model_predicted": self.model.describe_obs(expected_obs),
                           "poses": {n: _pose_dict(p) for n, p in result.poses.items()},
                           "notes": notes}
+        if hasattr(self.arm, "take_events"):        # what happened on a robot link
+            self.last_step["link"] = self.arm.take_events()
         self.state, self._k = seen, self._k + 1
         return obs, reward, status
 
     def _move(self, motion, action: int):
+        """The arm's result; WorldStop when it cannot make the motion (or, over a robot
+        link, the link is gone for good)."""
         try:
             if motion.primitive == "put":
                 return self.arm.put(motion.body, motion.x * self.map.unit)

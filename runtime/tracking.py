@@ -27,6 +27,9 @@ from .particles import initial_particles, merge_identical
 from .planner import planner_for
 
 
+NO_ANSWER = -1          # the observation of a question nobody answered
+
+
 class ImpossibleHistory(RuntimeError):
     """No state of the model explains the actions and observations so far."""
 
@@ -55,7 +58,7 @@ class ParticleBelief:
         seen = None if seen is None else np.asarray(seen, np.int32)
         before = self.states[self.weights > 0][0]
         self.history.append((int(action), int(obs), seen))
-        if self.model.is_oracle[int(action)]:
+        if self.model.is_oracle[int(action)] and obs != NO_ANSWER:
             self.answers.append((int(action), int(obs)))
         after, w = self._advance(self.states, self.weights, action, obs, depth, seen)
         if w.sum() > 0:
@@ -71,15 +74,39 @@ class ParticleBelief:
         return False
 
     def _advance(self, states, weights, action, obs, depth, seen=None):
+        if obs == NO_ANSWER:
+            after, w = self._unanswered(states, weights, action, depth)
+        else:
+            after, w = self._filter(states, weights, action, obs, depth)
+        if seen is not None:
+            differs = (after[:, self.observable] != seen[self.observable]).any(axis=1)
+            w = np.where(differs, 0.0, w)
+        return after, w
+
+    def _filter(self, states, weights, action, obs, depth):
         after, w, fault = self._passes.filter_step(
             states, weights, int(action), int(obs), self._stream(), depth,
             self.model.n_uniforms)
         if fault < 0:
             raise self.model.fault_error(fault)
-        if seen is not None:
-            differs = (after[:, self.observable] != seen[self.observable]).any(axis=1)
-            w = np.where(differs, 0.0, w)
         return after, w
+
+    def _unanswered(self, states, weights, action, depth):
+        """A question nobody answered: every particle moves (the question is used) and
+        keeps its weight, the sum of the likelihoods of all the answers it could have
+        given. Each answer is filtered with the same random numbers, so the moved
+        particles are the same for all of them."""
+        sig = self.model.alphabet.signature_of(
+            self.model.task.ground_actions[int(action)].schema)
+        after, total = None, np.zeros(len(weights))
+        for obs in range(sig.offset, sig.offset + sig.size):
+            moved, w = self._filter(states, weights, action, obs, depth)
+            if after is None:
+                after = moved
+            elif not np.array_equal(after, moved):
+                raise RuntimeError("a question's step drew different states for its answers")
+            total += w
+        return after, total
 
     def _reanchor(self, before, action, obs, seen) -> None:
         """Prior particles in the state before the step, weighted by the user's answers,

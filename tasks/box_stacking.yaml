@@ -96,6 +96,13 @@ params:
     doc: >
       Probability that the user names the right coin cell; otherwise the user names
       another cell, uniformly. The thesis assumes a truthful user (1.0).
+  answer_availability:
+    type: float
+    default: 1.0
+    doc: >
+      Probability that the user answers a question at all; otherwise the answer is
+      "no answer" and the question is used up. The thesis assumes the user always
+      answers (1.0).
   max_actions:
     type: int
     default: 15
@@ -136,8 +143,8 @@ requires:
     message: the robot boxes have fixed colours and no known coins
   - check: 0 < discount <= 1
     message: discount must be in (0, 1]
-  - check: 0 <= answer_reliability <= 1
-    message: answer_reliability is a probability
+  - check: 0 <= answer_reliability <= 1 and 0 <= answer_availability <= 1
+    message: answer_reliability and answer_availability are probabilities
   - check: coin_mass > 0 and shell_mass >= 0
     message: a coin weighs something, and a shell cannot weigh less than nothing
 
@@ -345,6 +352,7 @@ actions:
     when: not b.fixed and not b.known and b.cells > 1
     oracle: b.coin
     reliability: answer_reliability
+    availability: answer_availability
 
 settle:
   max_rounds: 1

@@ -1,0 +1,69 @@
+"""`ipu bridge`: a simulated robot bridge on the link protocol, with faults on request."""
+
+from __future__ import annotations
+
+import os
+import signal
+import sys
+
+from .commands import count, seconds
+from .report import EXIT_OK, bad_input
+
+LOCAL = "127.0.0.1"
+
+
+def add_bridge(sub) -> None:
+    p = sub.add_parser("bridge", help="run a simulated robot bridge (pymunk) on a TCP port",
+                       description="Serve the robot link protocol (docs/hardware.md) with "
+                       "the pymunk world and a simulated arm behind it, so that ipu run "
+                       "--world tcp://HOST:PORT can be tried, and its handling of a bad "
+                       "link tested, without a robot. The client lays out the world with "
+                       "a scene command. Runs until Ctrl-C or SIGTERM.",
+                       epilog="example: ipu bridge --port 7700 --fault drop:2 --fault "
+                       "delay:3:40   (then: ipu run p.json --world tcp://127.0.0.1:7700)")
+    p.add_argument("--host", default=LOCAL, metavar="H",
+                   help="address to listen on (default 127.0.0.1: this machine only)")
+    p.add_argument("--port", type=count(0, 65535), default=7700, metavar="P",
+                   help="TCP port (default 7700; 0: any free port, printed)")
+    p.add_argument("--fault", action="append", default=[], metavar="F",
+                   help="misbehave on purpose, repeatable: refuse:N, drop:K, delay:K:S, "
+                   "malformed:K, contradict:K[:DX], die:K[:S] (K: the K-th arm command, "
+                   "or all; docs/hardware.md says what each does)")
+    p.add_argument("--token", default=os.environ.get("IPU_BRIDGE_TOKEN"), metavar="T",
+                   help="require this shared token in the client's hello (default: "
+                   "$IPU_BRIDGE_TOKEN)")
+    p.add_argument("--heartbeat", type=seconds(0.01, 60), default=0.5, metavar="S",
+                   help="seconds between heartbeats (default 0.5)")
+    p.set_defaults(run=run_bridge)
+
+
+def run_bridge(args) -> int:
+    from ipu.hardware.bridge import FakeBridge, Faults, parse_fault
+    faults = Faults()
+    try:
+        for word in args.fault:
+            parse_fault(word, faults)
+    except ValueError as exc:
+        return bad_input(f"--fault: {exc}", "e.g. --fault drop:2 --fault delay:3:40")
+    bridge = FakeBridge(args.host, args.port, faults, token=args.token,
+                        heartbeat=args.heartbeat)
+    try:
+        port = bridge.start()
+    except OSError as exc:
+        return bad_input(f"ipu bridge: cannot listen on {args.host}:{args.port}: "
+                         f"{exc.strerror or exc}", "choose another --port (0: any free one)")
+    if args.host != LOCAL:
+        print(f"ipu bridge: listening beyond this machine on {args.host}: anyone who can "
+              "reach the port can move the arm" + ("" if args.token else "; set --token"),
+              file=sys.stderr)
+    print(f"ipu bridge: listening on {args.host}:{port}", flush=True)
+    signal.signal(signal.SIGTERM, lambda *_: bridge.stop())
+    try:
+        bridge.serve()
+    except KeyboardInterrupt:
+        bridge.stop()
+        print(f"ipu bridge: interrupted after {bridge.received} commands", file=sys.stderr)
+        return 130
+    print(f"ipu bridge: stopped after {bridge.received} commands", file=sys.stderr)
+    return EXIT_OK
+

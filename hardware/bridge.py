@@ -1,0 +1,356 @@
+"""A robot bridge that speaks the link protocol with the pymunk world behind it, and
+misbehaves on request, so that the executor's handling of a real link can be tested.
+
+`FakeBridge` listens on one port (127.0.0.1 unless told otherwise), one thread per
+connection. Its world is laid out by a ``scene`` command; motions run one at a time on a
+`SimArm`. It keeps a record of answered command ids, so a command sent again is answered
+from the record and never moved twice, and it sends heartbeats while connected.
+
+Faults (`Faults`, parsed from ``--fault`` words by `parse_fault`) concern the K-th motion
+command (pick, put, store, home; counted from 1 over the bridge's life), or every one:
+
+    refuse:N        close the first N connections at once (N may be "all")
+    drop:K          carry out command K, then close the link without answering
+    delay:K:S       answer command K only after S seconds
+    malformed:K     answer command K with a line that is not JSON
+    contradict:K:DX put the body of command K DX metres right of where it was told
+    die:K:S         carry out command K, then die: close everything, forget the record,
+                    and listen again after S seconds under a new boot id
+"""
+
+from __future__ import annotations
+
+import itertools
+import socket
+import threading
+import time
+import uuid
+from collections import OrderedDict
+from dataclasses import dataclass, field
+
+from .arm import SimArm
+from .errors import ArmError
+from .payloads import pose_payload, result_payload, scene_from
+from .protocol import MOTIONS, VERSION, ProtocolError
+from .world import BoxWorld
+from .wire import Channel, LinkDown
+
+RECORD_SIZE = 4096            # answered ids kept for resends
+HELLO_TIMEOUT = 5.0           # s a new connection has to say hello
+MAX_DELAY = 600.0             # s: a delay fault longer than this is refused
+
+
+@dataclass
+class Faults:
+    refuse: int = 0                                   # -1: every connection
+    drop: set = field(default_factory=set)            # command numbers; "all" in it: every
+    delay: dict = field(default_factory=dict)         # number -> seconds
+    malformed: set = field(default_factory=set)
+    contradict: dict = field(default_factory=dict)    # number -> metres
+    die: dict = field(default_factory=dict)           # number -> seconds down
+
+    def at(self, kind: str, number: int):
+        """The fault's argument for command `number` (True for a flag), or None."""
+        table = getattr(self, kind)
+        if isinstance(table, set):
+            return True if number in table or "all" in table else None
+        return table.get(number, table.get("all"))
+
+
+def parse_fault(text: str, faults: Faults) -> None:
+    """Add one ``--fault`` word to `faults`; ValueError (with the accepted forms) if bad."""
+    kind, _, rest = text.partition(":")
+    args = rest.split(":") if rest else []
+    forms = {"refuse": 1, "drop": 1, "malformed": 1, "delay": 2, "contradict": 2, "die": 2}
+    if kind not in forms:
+        raise ValueError(f"unknown fault {text!r}; faults: refuse:N, drop:K, delay:K:S, "
+                         "malformed:K, contradict:K:DX, die:K:S (K a command number or all)")
+    defaults = {"contradict": "0.05", "die": "0.3"}
+    if len(args) == 1 and kind in defaults:
+        args.append(defaults[kind])
+    if len(args) != forms[kind]:
+        raise ValueError(f"fault {text!r}: {kind} takes {forms[kind]} argument(s)")
+    number = _number(args[0], text)
+    if kind == "refuse":
+        faults.refuse = -1 if number == "all" else number
+        return
+    table = getattr(faults, kind)
+    if isinstance(table, set):
+        table.add(number)
+        return
+    value = _float(args[1], text)
+    if kind in ("delay", "die") and not 0 <= value <= MAX_DELAY:
+        raise ValueError(f"fault {text!r}: seconds must be in 0..{MAX_DELAY:g}")
+    table[number] = value
+
+
+def _number(text: str, where: str):
+    if text == "all":
+        return "all"
+    if text.isdigit() and 0 < int(text) < 10**9:
+        return int(text)
+    raise ValueError(f"fault {where!r}: {text!r} is not a command number (1, 2, ...) or all")
+
+
+def _float(text: str, where: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if value != value or abs(value) == float("inf"):
+        raise ValueError(f"fault {where!r}: {text!r} is not a number")
+    return value
+
+
+class FakeBridge:
+    def __init__(self, host: str = "127.0.0.1", port: int = 0, faults: Faults | None = None,
+                 token: str | None = None, heartbeat: float = 0.5,
+                 name: str = "ipu fake bridge"):
+        self.host, self.port, self.faults = host, port, faults or Faults()
+        self.token, self.heartbeat, self.name = token, heartbeat, name
+        self.arm: SimArm | None = None
+        self.executed: list[tuple[str, str, str | None]] = []   # (id, command, body), once each
+        self.received = 0                                       # command messages, resends too
+        self.restarts = 0
+        self._motions = itertools.count(1)
+        self._refused = 0
+        self._lock = threading.Lock()          # record, running, channels
+        self._world_lock = threading.Lock()    # one motion at a time
+        self._stopping = threading.Event()
+        self._listener: socket.socket | None = None
+        self._channels: set[Channel] = set()
+        self._forget()
+
+    # ---- lifecycle ---------------------------------------------------------------------
+
+    def start(self) -> int:
+        """Listen (in a thread of its own) and return the port."""
+        self._listen()
+        return self.port
+
+    def serve(self) -> None:
+        """Listen (if not yet) until `stop`, from a signal handler or another thread."""
+        if self._listener is None:
+            self.start()
+        while not self._stopping.wait(0.2):
+            pass
+
+    def stop(self) -> None:
+        self._stopping.set()
+        self._close_all()
+
+    def _forget(self) -> None:
+        self.boot = uuid.uuid4().hex[:12]
+        self._record: OrderedDict[str, dict] = OrderedDict()
+        self._running: dict[str, threading.Event] = {}
+
+    def _listen(self) -> None:
+        listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        listener.bind((self.host, self.port))
+        listener.listen(16)
+        self.port = listener.getsockname()[1]
+        self._listener = listener
+        threading.Thread(target=self._accept, args=(listener,), name="ipu-bridge-accept",
+                         daemon=True).start()
+
+    def _accept(self, listener: socket.socket) -> None:
+        while not self._stopping.is_set():
+            try:
+                conn, _ = listener.accept()
+            except OSError:
+                return                                  # closed: stop or die
+            if self.faults.refuse == -1 or self._refused < self.faults.refuse:
+                self._refused += 1
+                conn.close()
+                continue
+            threading.Thread(target=self._serve, args=(conn,), name="ipu-bridge-link",
+                             daemon=True).start()
+
+    def _close_all(self) -> None:
+        if self._listener is not None:
+            try:            # wakes the accepting thread: close alone leaves it listening
+                self._listener.shutdown(socket.SHUT_RDWR)
+            except OSError:
+                pass
+            self._listener.close()
+            self._listener = None
+        with self._lock:
+            channels, self._channels = list(self._channels), set()
+        for channel in channels:
+            channel.close()
+
+    def _die(self, seconds: float) -> None:
+        """Fall silent for `seconds`, then come back with a new boot id and no record."""
+        self._close_all()
+        with self._lock:
+            self._forget()
+        self.restarts += 1
+        if not self._stopping.wait(seconds):
+            self._listen()
+
+    # ---- one connection ----------------------------------------------------------------
+
+    def _serve(self, conn: socket.socket) -> None:
+        channel = Channel(conn)
+        with self._lock:
+            self._channels.add(channel)
+        try:
+            client_beat = self._greet(channel)
+            if client_beat is None:
+                return
+            threading.Thread(target=self._heartbeats, args=(channel,), daemon=True).start()
+            silence = 4 * client_beat
+            while not channel.closed:
+                try:
+                    message = channel.receive(min(self.heartbeat, silence))
+                except ProtocolError as exc:
+                    channel.send({"type": "error", "id": None, "code": exc.code,
+                                  "message": str(exc)})
+                    continue
+                if message is None:
+                    if time.monotonic() - channel.last_heard > silence:
+                        return                          # the client fell silent
+                    continue
+                if message["type"] == "bye":
+                    return
+                if message["type"] == "command":
+                    self._command(channel, message)
+                elif message["type"] != "heartbeat":
+                    channel.send({"type": "error", "id": message.get("id"),
+                                  "code": "bad_message",
+                                  "message": f"a client does not send {message['type']}"})
+        except LinkDown:
+            return
+        finally:
+            channel.close()
+            with self._lock:
+                self._channels.discard(channel)
+
+    def _greet(self, channel: Channel) -> float | None:
+        """The client's heartbeat interval after a good hello; None when refused."""
+        try:
+            hello = channel.receive(HELLO_TIMEOUT)
+        except ProtocolError as exc:
+            channel.send({"type": "error", "id": None, "code": exc.code, "message": str(exc)})
+            return None
+        problem = None
+        if hello is None or hello["type"] != "hello":
+            problem = ("bad_message", "the first message must be a hello")
+        elif hello["protocol"] != VERSION:
+            problem = ("version", f"this bridge speaks protocol {VERSION}, "
+                                  f"not {hello['protocol']}")
+        elif self.token is not None and hello.get("token") != self.token:
+            problem = ("token", "wrong or missing token")
+        if problem:
+            channel.send({"type": "error", "id": None, "code": problem[0],
+                          "message": problem[1]})
+            return None
+        channel.send({"type": "hello", "protocol": VERSION, "bridge": self.name,
+                      "boot": self.boot, "heartbeat": self.heartbeat,
+                      "capabilities": ["scene"]})
+        return float(hello.get("heartbeat", self.heartbeat))
+
+    def _heartbeats(self, channel: Channel) -> None:
+        while not channel.closed and not self._stopping.wait(self.heartbeat):
+            try:
+                channel.send({"type": "heartbeat", "t": round(time.time(), 3)})
+            except LinkDown:
+                return
+
+    # ---- commands ----------------------------------------------------------------------
+
+    def _command(self, channel: Channel, message: dict) -> None:
+        cid, number = message["id"], None
+        with self._lock:
+            self.received += 1
+            known, running = self._record.get(cid), self._running.get(cid)
+            if known is None and running is None:
+                self._running[cid] = running = threading.Event()
+                number = next(self._motions) if message["command"] in MOTIONS else None
+                fresh = True
+            else:
+                fresh = False
+        channel.send({"type": "ack", "id": cid})
+        if not fresh:
+            if known is None:
+                running.wait(MAX_DELAY)
+                known = self._record.get(cid)
+            if known is not None:
+                channel.send({**known, "replayed": True})
+            return
+        reply = self._carry_out(message, number)
+        with self._lock:
+            self._record[cid] = reply
+            while len(self._record) > RECORD_SIZE:
+                self._record.popitem(last=False)
+            self._running.pop(cid, None)
+        running.set()
+        self._answer(channel, reply, number)
+
+    def _answer(self, channel: Channel, reply: dict, number: int | None) -> None:
+        at = (lambda kind: None) if number is None else \
+            (lambda kind: self.faults.at(kind, number))
+        if at("die") is not None:
+            self._die(at("die"))
+        elif at("drop"):
+            channel.close()
+        elif at("malformed"):
+            channel.send_raw(b'{"type": "result", "id": ' + reply["id"].encode()[:20] + b"\n")
+        else:
+            if at("delay") is not None:
+                self._stopping.wait(at("delay"))
+            if not channel.closed:
+                channel.send(reply)
+
+    def _carry_out(self, message: dict, number: int | None) -> dict:
+        cid, command = message["id"], message["command"]
+        try:
+            with self._world_lock:
+                if command == "scene":
+                    return self._scene(cid, message.get("scene"))
+                if self.arm is None:
+                    return _error(cid, "no_scene", "no world yet: send a scene command first")
+                if command == "poses":
+                    return _result(cid, "poses", None, self.arm.poses())
+                result = self._move(message, number)
+        except ArmError as exc:
+            return _error(cid, exc.code, exc.message)
+        self.executed.append((cid, command, message.get("body")))
+        return {"type": "result", "id": cid, **result_payload(result)}
+
+    def _move(self, message: dict, number: int):
+        command, body = message["command"], message.get("body")
+        if command == "home":
+            return self.arm.home()
+        if body is None:
+            raise ArmError(f"{command} needs a body", code="bad_field")
+        if command == "pick":
+            return self.arm.pick(body)
+        if command == "store":
+            return self.arm.store(body)
+        if "x" not in message:
+            raise ArmError("put needs x", code="bad_field")
+        shift = self.faults.at("contradict", number) or 0.0
+        return self.arm.put(body, message["x"] + shift)
+
+    def _scene(self, cid: str, payload) -> dict:
+        if payload is None:
+            return _error(cid, "bad_field", "scene needs a scene field")
+        try:
+            bodies, placements, settings = scene_from(payload)
+            self.arm = SimArm(BoxWorld(bodies, placements, settings))
+        except (ValueError, TypeError) as exc:
+            return _error(cid, "bad_scene", str(exc))
+        self.executed.append((cid, "scene", None))
+        return _result(cid, "scene", None, self.arm.poses())
+
+
+def _error(cid: str, code: str, message: str) -> dict:
+    return {"type": "error", "id": cid, "code": code, "message": message}
+
+
+def _result(cid: str, command: str, body, poses) -> dict:
+    return {"type": "result", "id": cid, "command": command, "body": body,
+            "poses": {n: pose_payload(p) for n, p in poses.items()}}
+
