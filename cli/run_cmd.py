@@ -348,7 +348,9 @@ def observation_totals(model, steps) -> dict:
     index = {name: i for i, name in enumerate(model.obs_names)}
     totals: dict[str, int] = {}
     for step in steps:
-        symbol = index[step["observation"]]
+        symbol = index.get(step["observation"])       # None: a question nobody answered
+        if symbol is None:
+            continue
         sig = model.alphabet.owner(symbol)
         for channel, i in zip(sig.channels, sig.decode(symbol)):
             if channel.ty.kind == "int" and i < len(channel.values):

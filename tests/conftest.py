@@ -28,3 +28,23 @@ def shared_cache(tmp_path_factory) -> Path:
     path = root / "ipu-cache"
     path.mkdir(exist_ok=True)
     return path
+
+
+@pytest.fixture
+def bridge_with():
+    """bridge_with(*fault words, **options) -> a started fake robot bridge on 127.0.0.1
+    (an ephemeral port, fast heartbeats), stopped after the test."""
+    from ipu.hardware.bridge import FakeBridge, Faults, parse_fault
+    started = []
+
+    def start(*words, **options):
+        faults = Faults()
+        for word in words:
+            parse_fault(word, faults)
+        bridge = FakeBridge("127.0.0.1", 0, faults, heartbeat=0.1, **options)
+        bridge.start()
+        started.append(bridge)
+        return bridge
+    yield start
+    for bridge in started:
+        bridge.stop()

@@ -29,21 +29,6 @@ def faults(*words):
     return f
 
 
-@pytest.fixture
-def bridge_with():
-    """bridge_with(*fault words) -> a started FakeBridge on 127.0.0.1 (stopped after)."""
-    started = []
-
-    def start(*words, **options):
-        b = FakeBridge("127.0.0.1", 0, faults(*words), heartbeat=0.1, **options)
-        b.start()
-        started.append(b)
-        return b
-    yield start
-    for b in started:
-        b.stop()
-
-
 def laid_out(bridge, settings=FAST):
     arm = TcpArm("127.0.0.1", bridge.port, settings)
     arm.scene(SPECS, PLACES, WORLD)
