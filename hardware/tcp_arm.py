@@ -24,7 +24,7 @@ from .arm import ArmResult
 from .bodies import BodySpec, Placement, Pose, WorldSettings
 from .errors import ArmError, Collision, NotFound, NotHeld, NotMovable, Unreachable
 from .payloads import poses_from, result_from, scene_payload
-from .protocol import PROTOCOL_CODES, VERSION, LinkError, ProtocolError
+from .protocol import PROTOCOL_CODES, VERSION, LinkError, ProtocolError, encode
 from .wire import Channel, LinkDown
 
 ARM_ERRORS = {cls.code: cls for cls in (Unreachable, Collision, NotFound, NotMovable, NotHeld)}
@@ -126,13 +126,14 @@ class TcpArm:
         """The bridge's result for one command, sent and resent under one id."""
         message = {"type": "command", "id": f"{self._prefix}-{next(self._ids)}",
                    "command": command, **fields}
+        line = encode(message)             # a command too long to send is refused here
         sent, boot, last = False, self.boot, "no attempt"
         for attempt in range(self.settings.attempts):
             try:
                 channel = self._channel or self._connect()
                 if sent and self.boot != boot and command not in IDEMPOTENT:
                     return self._read_back(command, fields.get("body"), boot)
-                channel.send(message)
+                channel.send_raw(line)
                 if sent:
                     self._event("resent", message["id"], command=command)
                 sent = True

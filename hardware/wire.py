@@ -35,19 +35,13 @@ class Channel:
         self.last_heard = time.monotonic()
 
     def send(self, message: dict) -> None:
-        data = encode(message)
+        self.send_raw(encode(message))
+
+    def send_raw(self, data: bytes) -> None:
+        """Bytes as they are: an encoded message (or a fake bridge's malformed line)."""
         with self._send_lock:
             if self.closed:
                 raise LinkDown("the connection is closed")
-            try:
-                self.sock.sendall(data)
-            except OSError as exc:
-                self.close()
-                raise LinkDown(f"sending failed: {exc}") from None
-
-    def send_raw(self, data: bytes) -> None:
-        """Bytes as they are (a fake bridge's malformed line)."""
-        with self._send_lock:
             try:
                 self.sock.sendall(data)
             except OSError as exc:

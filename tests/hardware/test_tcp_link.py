@@ -87,7 +87,7 @@ def test_a_lost_answer_is_resent_and_never_moved_twice(bridge_with, fault, event
 
 
 def test_a_bridge_that_dies_mid_command_is_read_back_not_moved_again(bridge_with):
-    bridge = bridge_with("die:2:0.3")
+    bridge = bridge_with("die:2:0.05")     # back well within the arm's reconnect budget
     arm = laid_out(bridge)
     results = run_moves(arm)
     assert bridge.restarts == 1 and len(motions(bridge)) == len(MOVES)
