@@ -108,7 +108,7 @@ def run_run(args) -> int:
     finally:
         if log:
             log.close()
-    _close(world)
+        _close(world)
     _keep_knowledge(args, model, world, trial, trials)
     if frames is not None:
         frames.save(args.render)

@@ -316,6 +316,8 @@ class FakeBridge:
                 result = self._move(message, number)
         except ArmError as exc:
             return _error(cid, exc.code, exc.message)
+        except Exception as exc:     # noqa: BLE001 - a bridge answers, it does not crash
+            return _error(cid, "internal", f"{type(exc).__name__}: {exc}")
         self.executed.append((cid, command, message.get("body")))
         return {"type": "result", "id": cid, **result_payload(result)}
 

@@ -67,7 +67,7 @@ MESSAGES: dict[str, dict[str, tuple]] = {
                "at_rest": ("boolean", False), "sim_time": ("number", False),
                "replayed": ("boolean", False)},
     "error": {"id": (("nullable", "id"), False), "code": ("string", True),
-              "message": ("string", True)},
+              "message": ("string", True), "replayed": ("boolean", False)},
     "heartbeat": {"t": ("number", False)},
     "bye": {"reason": ("string", False)},
 }

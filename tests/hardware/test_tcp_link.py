@@ -6,6 +6,8 @@ import threading
 import time
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from ipu.hardware import BodySpec, BoxWorld, Placement, SimArm, WorldSettings
 from ipu.hardware.bridge import FakeBridge, Faults, parse_fault
@@ -217,3 +219,46 @@ def test_fault_words_are_checked():
     f = faults("drop:all", "delay:3:2.5", "die:4", "refuse:2")
     assert f.at("drop", 7) and f.at("delay", 3) == 2.5 and f.at("die", 4) == 0.3
     assert f.at("delay", 2) is None and f.refuse == 2
+
+
+@pytest.fixture(scope="module")
+def one_bridge():
+    from ipu.hardware.bridge import FakeBridge
+    bridge = FakeBridge("127.0.0.1", 0, heartbeat=0.1)
+    bridge.start()
+    arm = TcpArm("127.0.0.1", bridge.port, FAST)
+    arm.scene(SPECS, PLACES, WORLD)
+    arm.close()
+    yield bridge
+    bridge.stop()
+
+
+FIELDS = st.fixed_dictionaries({"type": st.just("command"),
+                                "id": st.text(min_size=1, max_size=8),
+                                "command": st.sampled_from(["pick", "put", "store", "home",
+                                                            "poses", "scene"])},
+                               optional={"body": st.sampled_from(["b1", "b2", "base", "",
+                                                                  "zz"]),
+                                         "x": st.floats(-5, 5) | st.integers(-10**6, 10**6),
+                                         "scene": st.dictionaries(st.text(max_size=5),
+                                                                  st.integers(), max_size=2)})
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(FIELDS | st.binary(max_size=40), min_size=1, max_size=5))
+def test_any_lines_get_one_answer_each_and_the_bridge_stays_up(one_bridge, lines):
+    with socket.create_connection(("127.0.0.1", one_bridge.port), 2) as s:
+        s.settimeout(10)
+        reader = s.makefile("rb")
+        s.sendall(encode({"type": "hello", "protocol": 1, "heartbeat": 5.0}))
+        assert decode(reader.readline().rstrip(b"\n"))["type"] == "hello"
+        expected = 0
+        for line in lines:
+            data = encode(line) if isinstance(line, dict) else line.replace(b"\n", b" ") + b"\n"
+            s.sendall(data)
+            expected += 1
+        answers = 0
+        while answers < expected:
+            reply = decode(reader.readline().rstrip(b"\n"))
+            answers += reply["type"] in ("result", "error")
+    assert TcpArm("127.0.0.1", one_bridge.port, FAST).poses()     # still serving
