@@ -37,7 +37,7 @@ def tcp_arm_factory(binding, host: str, port: int, settings: LinkSettings):
             if "scene" in arm.capabilities:
                 arm.scene(specs, places, world)
             else:
-                _check_bodies(arm, [s.name for s in specs], f"{host}:{port}")
+                _check_start(arm, bodies, f"{host}:{port}")
         except BaseException:
             arm.close()
             raise
@@ -45,9 +45,17 @@ def tcp_arm_factory(binding, host: str, port: int, settings: LinkSettings):
     return make_arm
 
 
-def _check_bodies(arm: TcpArm, names: list[str], where: str) -> None:
+def _check_start(arm: TcpArm, bodies, where: str) -> None:
+    """A real robot's world must be the task's initial state: every body there, each in
+    the tower at its level or out of it."""
     have = arm.poses()
-    missing = [n for n in names if n not in have]
+    missing = [b.name for b in bodies if b.name not in have]
     if missing:
         raise LinkError(f"the robot at {where} has no bodies named {', '.join(missing)} "
                         f"(it has {', '.join(have) or 'none'})")
+    wrong = [f"{b.name} is at level {have[b.name].level}, the task starts it at "
+             f"{max(b.level, -1)}" for b in bodies
+             if max(have[b.name].level, -1) != max(b.level, -1)]
+    if wrong:
+        raise LinkError(f"the robot's world at {where} is not the task's initial state: "
+                        + "; ".join(wrong))

@@ -105,8 +105,11 @@ def _float(text: str, where: str) -> float:
 class FakeBridge:
     def __init__(self, host: str = "127.0.0.1", port: int = 0, faults: Faults | None = None,
                  token: str | None = None, heartbeat: float = 0.5,
-                 name: str = "ipu fake bridge"):
+                 name: str = "ipu fake bridge", capabilities: tuple = ("scene",)):
+        """``capabilities=()`` makes it pass for a real robot: the client then does not
+        lay out the world (whoever starts the bridge sends the scene)."""
         self.host, self.port, self.faults = host, port, faults or Faults()
+        self.capabilities = list(capabilities)
         self.token, self.heartbeat, self.name = token, heartbeat, name
         self.arm: SimArm | None = None
         self.executed: list[tuple[str, str, str | None]] = []   # (id, command, body), once each
@@ -248,7 +251,7 @@ class FakeBridge:
             return None
         channel.send({"type": "hello", "protocol": VERSION, "bridge": self.name,
                       "boot": self.boot, "heartbeat": self.heartbeat,
-                      "capabilities": ["scene"]})
+                      "capabilities": self.capabilities})
         return float(hello.get("heartbeat", self.heartbeat))
 
     def _heartbeats(self, channel: Channel) -> None:
@@ -271,7 +274,14 @@ class FakeBridge:
                 fresh = True
             else:
                 fresh = False
-        channel.send({"type": "ack", "id": cid})
+        try:
+            channel.send({"type": "ack", "id": cid})
+        except LinkDown:
+            if not fresh:
+                return
+            # The client is gone, but the command arrived: it is carried out and kept,
+            # so that its resend on a new connection is answered from the record (a
+            # command marked running and then dropped would leave that resend waiting).
         if not fresh:
             if known is None:
                 running.wait(MAX_DELAY)

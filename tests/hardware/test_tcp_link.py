@@ -262,3 +262,25 @@ def test_any_lines_get_one_answer_each_and_the_bridge_stays_up(one_bridge, lines
             reply = decode(reader.readline().rstrip(b"\n"))
             answers += reply["type"] in ("result", "error")
     assert TcpArm("127.0.0.1", one_bridge.port, FAST).poses()     # still serving
+
+
+def test_a_command_whose_client_left_before_the_ack_is_still_answered_on_resend(
+        bridge_with):
+    bridge = bridge_with()
+    laid_out(bridge).close()
+    command = {"type": "command", "id": "gone-1", "command": "put", "body": "b1", "x": 0.0}
+    hello = encode({"type": "hello", "protocol": 1, "heartbeat": 5.0})
+    with socket.create_connection(("127.0.0.1", bridge.port), 2) as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, b"\x01\x00\x00\x00\x00\x00\x00\x00")
+        s.sendall(hello + encode(command))                 # and leave at once (a reset)
+    with socket.create_connection(("127.0.0.1", bridge.port), 2) as s:
+        s.settimeout(10)
+        reader = s.makefile("rb")
+        s.sendall(hello)
+        s.sendall(encode(command))
+        while True:
+            reply = decode(reader.readline().rstrip(b"\n"))
+            if reply["type"] == "result" and reply["id"] == "gone-1":
+                break
+    assert reply["poses"]["b1"]["level"] == 1
+    assert [e for e in bridge.executed if e[0] == "gone-1"] == [("gone-1", "put", "b1")]

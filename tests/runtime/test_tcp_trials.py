@@ -168,3 +168,42 @@ def test_ctrl_c_during_a_trial_sends_the_arm_home_and_keeps_the_log(policy, tmp_
     assert bridge.executed[-1][1] == "home"
     assert len(log.read_text().splitlines()) == 1          # the one step taken
 
+
+
+def lay_out_as_a_robot(bridge, policy, tamper=None):
+    """Set up a bridge that does not offer "scene" (as a real robot's) with the world
+    the trial expects, the way its owner would; ``tamper(specs, places)`` changes it."""
+    from ipu.cli.plan_cmd import load_policy_model
+    from ipu.cli.pymunk_world import scene_of
+    from ipu.cli.run_cmd import _true_state
+    from ipu.compiler.world_state import WorldMap
+    from ipu.hardware.tcp_arm import TcpArm
+    _, _, model = load_policy_model(str(policy), None, None)
+    state = _true_state(model, HIDDEN, 0)
+    bodies = WorldMap(model.task).bodies(state)
+    specs, places, settings = scene_of(model.task.world, bodies, model.task.world.unit)
+    if tamper:
+        tamper(specs, places)
+    arm = TcpArm("127.0.0.1", bridge.port)
+    arm.scene(specs, places, settings)
+    arm.close()
+
+
+def test_a_robot_without_scene_runs_the_trial_on_its_own_world(trial, bridge_with, policy):
+    bridge = bridge_with(capabilities=())
+    lay_out_as_a_robot(bridge, policy)
+    status, summary, records, kept = trial(tcp(bridge))
+    assert status == 0 and summary["success"], (summary, trial.err)
+    assert [e[1] for e in bridge.executed].count("scene") == 1      # only its owner's
+    whole(summary, records, kept, "goal")
+
+
+def test_a_robot_whose_world_is_not_the_initial_state_is_refused(trial, bridge_with,
+                                                                 policy):
+    from ipu.hardware import Placement
+    bridge = bridge_with(capabilities=())
+    lay_out_as_a_robot(bridge, policy, lambda specs, places: places.append(
+        Placement("unknown_1", 1, 0.0)))
+    status, _, records, _ = trial(tcp(bridge))
+    assert status == 2 and records is None
+    assert "not the task's initial state: unknown_1 is at level 1" in trial.err
