@@ -11,7 +11,8 @@ command (pick, put, store, home; counted from 1 over the bridge's life), or ever
 
     refuse:N        close the first N connections at once (N may be "all")
     drop:K          carry out command K, then close the link without answering
-    delay:K:S       answer command K only after S seconds
+    delay:K:S       answer command K only S seconds after it was carried out (its
+                    resends too)
     malformed:K     answer command K with a line that is not JSON
     contradict:K:DX put the body of command K DX metres right of where it was told
     die:K:S         carry out command K, then die: close everything, forget the record,
@@ -146,6 +147,7 @@ class FakeBridge:
         self.boot = uuid.uuid4().hex[:12]
         self._record: OrderedDict[str, dict] = OrderedDict()
         self._running: dict[str, threading.Event] = {}
+        self._held_until: dict[str, float] = {}      # delayed answers: id -> monotonic time
 
     def _listen(self) -> None:
         listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
@@ -287,10 +289,14 @@ class FakeBridge:
                 running.wait(MAX_DELAY)
                 known = self._record.get(cid)
             if known is not None:
+                self._stopping.wait(max(self._held_until.get(cid, 0.0) - time.monotonic(), 0))
                 channel.send({**known, "replayed": True})
             return
         reply = self._carry_out(message, number)
         with self._lock:
+            if number is not None and self.faults.at("delay", number) is not None:
+                # a delayed answer is delayed on every connection it is asked for on
+                self._held_until[cid] = time.monotonic() + self.faults.at("delay", number)
             self._record[cid] = reply
             while len(self._record) > RECORD_SIZE:
                 self._record.popitem(last=False)
@@ -309,7 +315,7 @@ class FakeBridge:
             channel.send_raw(b'{"type": "result", "id": ' + reply["id"].encode()[:20] + b"\n")
         else:
             if at("delay") is not None:
-                self._stopping.wait(at("delay"))
+                self._stopping.wait(max(self._held_until[reply["id"]] - time.monotonic(), 0))
             if not channel.closed:
                 channel.send(reply)
 

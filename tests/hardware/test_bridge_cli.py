@@ -11,10 +11,16 @@ from ipu.hardware import BodySpec, Placement, WorldSettings
 from ipu.hardware.tcp_arm import LinkSettings, TcpArm
 
 
+def interruptible():
+    """In the child, before exec: Ctrl-C back to its default. A test worker may run
+    with SIGINT ignored, and a process started so would ignore Ctrl-C too."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def start(*options):
     proc = subprocess.Popen([sys.executable, "-m", "ipu.cli.main", "bridge", "--port", "0",
                              *options], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+                            text=True, preexec_fn=interruptible)
     line = proc.stdout.readline()
     assert line.startswith("ipu bridge: listening on 127.0.0.1:"), proc.stderr.read()
     return proc, int(line.rsplit(":", 1)[1])

@@ -73,7 +73,7 @@ def test_an_arm_error_comes_back_typed_and_moves_nothing(bridge_with):
     arm.close()
 
 
-@pytest.mark.parametrize("fault, event", [("drop:2", "resent"), ("delay:2:3", "resent"),
+@pytest.mark.parametrize("fault, event", [("drop:2", "resent"), ("delay:2:1.5", "resent"),
                                           ("malformed:2", "malformed")])
 def test_a_lost_answer_is_resent_and_never_moved_twice(bridge_with, fault, event):
     bridge = bridge_with(fault)

@@ -4,6 +4,7 @@ and the log (one line per step taken) and the knowledge file are whole."""
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -49,6 +50,12 @@ def trial(policy, tmp_path, capsys, monkeypatch, shared_cache):
         kept = json.loads(knowledge.read_text()) if knowledge.exists() else None
         return status, summary, records, kept
     return run
+
+
+def interruptible():
+    """In the child, before exec: Ctrl-C back to its default. A test worker may run
+    with SIGINT ignored, and a process started so would ignore Ctrl-C too."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def tcp(bridge):
@@ -153,7 +160,8 @@ def test_ctrl_c_during_a_trial_sends_the_arm_home_and_keeps_the_log(policy, tmp_
     proc = subprocess.Popen([sys.executable, "-m", "ipu.cli.main", "run", str(policy),
                              "--world", tcp(bridge), "--hidden", HIDDEN, "--log", str(log),
                              "--command-timeout", "120"], env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=interruptible)
     try:
         deadline = time.monotonic() + 120
         while bridge.received < 3 and time.monotonic() < deadline:   # scene, put, put
@@ -166,7 +174,9 @@ def test_ctrl_c_during_a_trial_sends_the_arm_home_and_keeps_the_log(policy, tmp_
     assert proc.returncode == 130, err
     assert "Traceback" not in err and "interrupted" in err and "sent home" in err
     assert bridge.executed[-1][1] == "home"
-    assert len(log.read_text().splitlines()) == 1          # the one step taken
+    taken = int(re.search(r"holds the (\d+) steps taken", err).group(1))
+    assert taken == 1                       # the second motion's answer never came
+    assert [json.loads(line)["t"] for line in log.read_text().splitlines()] == [0]
 
 
 
