@@ -38,7 +38,8 @@ def add_bridge(sub) -> None:
 
 
 def run_bridge(args) -> int:
-    from ipu.hardware.bridge import FakeBridge, Faults, parse_fault
+    from ipu.hardware.bridge import FakeBridge
+    from ipu.hardware.faults import Faults, parse_fault
     faults = Faults()
     try:
         for word in args.fault:

@@ -34,7 +34,8 @@ def shared_cache(tmp_path_factory) -> Path:
 def bridge_with():
     """bridge_with(*fault words, **options) -> a started fake robot bridge on 127.0.0.1
     (an ephemeral port, fast heartbeats), stopped after the test."""
-    from ipu.hardware.bridge import FakeBridge, Faults, parse_fault
+    from ipu.hardware.bridge import FakeBridge
+    from ipu.hardware.faults import Faults, parse_fault
     started = []
 
     def start(*words, **options):

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ipu.hardware import BodySpec, BoxWorld, Placement, SimArm, WorldSettings
-from ipu.hardware.bridge import FakeBridge, Faults, parse_fault
+from ipu.hardware.faults import Faults, parse_fault
 from ipu.hardware.protocol import LinkError, decode, encode
 from ipu.hardware.tcp_arm import LinkSettings, TcpArm
 
