@@ -54,8 +54,7 @@ class Channel:
         deadline = time.monotonic() + max(timeout, 0.0)
         while True:
             line = self._next_line()
-            if line is not None:
-                self.last_heard = time.monotonic()
+            if line is not None:              # its bytes set last_heard when they came
                 return decode(line)
             if len(self._buffer) > MAX_LINE:
                 self._buffer.clear()

@@ -25,6 +25,7 @@ import numpy as np
 
 from .particles import initial_particles, merge_identical
 from .planner import planner_for
+from .users import answers_of
 
 
 NO_ANSWER = -1          # the observation of a question nobody answered
@@ -96,10 +97,8 @@ class ParticleBelief:
         keeps its weight, the sum of the likelihoods of all the answers it could have
         given. Each answer is filtered with the same random numbers, so the moved
         particles are the same for all of them."""
-        sig = self.model.alphabet.signature_of(
-            self.model.task.ground_actions[int(action)].schema)
         after, total = None, np.zeros(len(weights))
-        for obs in range(sig.offset, sig.offset + sig.size):
+        for obs in answers_of(self.model, action):
             moved, w = self._filter(states, weights, action, obs, depth)
             if after is None:
                 after = moved

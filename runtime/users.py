@@ -83,17 +83,20 @@ def question_text(model, action: int) -> str:
     return f"what is the {prop} of {model.task.objects[obj].name}?"
 
 
+def signature(model, action: int):
+    """The observation signature (channels, block of symbols) of a ground action."""
+    return model.alphabet.signature_of(model.task.ground_actions[int(action)].schema)
+
+
 def answers_of(model, action: int) -> list[int]:
     """The observation symbols an action can produce (its signature's block)."""
-    schema = model.task.ground_actions[int(action)].schema
-    sig = model.alphabet.signature_of(schema)
+    sig = signature(model, action)
     return list(range(sig.offset, sig.offset + sig.size))
 
 
 def no_answer_symbol(model, action: int) -> int | None:
     """The question's "no answer" symbol when its task declares availability."""
-    schema = model.task.ground_actions[int(action)].schema
-    sig = model.alphabet.signature_of(schema)
+    sig = signature(model, action)
     if len(sig.channels) == 1 and sig.channels[0].availability is not None:
         return sig.offset + sig.size - 1
     return None
@@ -103,7 +106,7 @@ def answer_choices(model, action: int) -> list[tuple[int, int]]:
     """(symbol, value) of each answer the object asked about can have: its own domain,
     which may be narrower than the question's alphabet (a box of 3 cells among boxes of
     5), and never the "no answer" symbol."""
-    sig = model.alphabet.signature_of(model.task.ground_actions[int(action)].schema)
+    sig = signature(model, action)
     values = sig.channels[0].values if len(sig.channels) == 1 else ()
     target = _target(model, action)
     if target is not None:
