@@ -1,11 +1,9 @@
 """The numba passes of planning: forward, rollout, node improvement, episodes.
 
-This file is a template: ``runtime/planner.py`` compiles a copy of it per task, next
-to the task's cached kernels, with the Model's ``step``, ``legal``, ``constraint`` and
-``obs_likelihood`` bound as module globals, and ``DETERMINISTIC`` (the task's steps draw
-no random numbers), so that numba compiles only the node improvement the task uses. (numba cannot cache a function that receives other jitted
-functions as arguments, so passing the kernels in would recompile every run.) The
-passes therefore know nothing about any task but those four names.
+Every pass takes ``kernels``, the task's kernel table (runtime/kernel_table.py), and
+calls the task's ``step``, ``legal``, ``constraint`` and ``obs_likelihood`` through it,
+so the passes are compiled once for all tasks and cached with the package; they know
+nothing about any task but those four kernels.
 Objectives: 0 reward; 1 constraint first, reward to break ties (lexicographic, with
 the constraint value discounted so that finishing early wins); 2 the thesis' rule
 (constraint value alone where some choice has one, else reward).
@@ -14,6 +12,7 @@ the constraint value discounted so that finishing early wins); 2 the thesis' rul
 import numpy as np
 from numba import njit, prange
 
+from ipu.runtime.kernel_table import constraint, legal, obs_likelihood, step
 from ipu.runtime.rng import uniform
 
 RUNNING, GOAL = 0, 1
@@ -27,7 +26,7 @@ def _draw(u, seed, particle, depth):
 
 
 @njit(cache=True)
-def forward(S0, W0, action, nxt, periodic, periods, gamma, seed, n_u):
+def forward(kernels, S0, W0, action, nxt, periodic, periods, gamma, seed, n_u):
     """Push the particles (weights W0) through the graph; every visit of a node is
     stored with the weight W0 * gamma^t, so a node's belief covers all periods of a
     periodic graph."""
@@ -59,11 +58,11 @@ def forward(S0, W0, action, nxt, periodic, periods, gamma, seed, n_u):
                     alive[i] = False
                     continue
                 a = np.int64(action[l, q[i]])
-                if not legal(cur[i], a):
+                if not legal(kernels, cur[i], a):
                     alive[i] = False
                     continue
                 _draw(u, seed, i, t)
-                obs, r, status = step(cur[i], a, out, u)
+                obs, r, status = step(kernels, cur[i], a, out, u)
                 cur[i] = out
                 if status != RUNNING:
                     alive[i] = False
@@ -77,7 +76,7 @@ def forward(S0, W0, action, nxt, periodic, periods, gamma, seed, n_u):
 
 
 @njit(cache=True)
-def rollout(action, nxt, layer, q, s, seed, particle, depth,
+def rollout(kernels, action, nxt, layer, q, s, seed, particle, depth,
             gamma, periodic, max_steps, n_u, has_goal):
     """Discounted return of following the graph from node (layer, q) in state s, and
     the particle's constraint value: 1 (times gamma^steps until the goal) when every
@@ -89,14 +88,14 @@ def rollout(action, nxt, layer, q, s, seed, particle, depth,
     value, g, ok = 0.0, 1.0, True
     for k in range(max_steps):
         a = np.int64(action[layer, q])
-        if not legal(cur, a):
+        if not legal(kernels, cur, a):
             return value, 0.0
         _draw(u, seed, particle, depth + k)
-        obs, r, status = step(cur, a, out, u)
+        obs, r, status = step(kernels, cur, a, out, u)
         value += g * r
         g *= gamma
         cur[:] = out
-        if not constraint(cur, depth + k + 1):
+        if not constraint(kernels, cur, depth + k + 1):
             ok = False
         if status != RUNNING:
             done = status == GOAL or not has_goal
@@ -138,7 +137,7 @@ def _better(c1, v1, c2, v2, objective, use_c):
 
 
 @njit(cache=True)
-def improve_node(states, weight, layer, q, action, nxt,
+def improve_node(kernels, states, weight, layer, q, action, nxt,
                  gamma, periodic, max_steps, seed, n_u, n_obs, n_actions, has_goal,
                  objective, memo):
     """Best action and best next node per observation for one node's particles.
@@ -167,17 +166,17 @@ def improve_node(states, weight, layer, q, action, nxt,
         for a in range(n_actions):
             if (pass_ == 0) != (a == inc_a):
                 continue
-            if not _legal_all(states, a):
+            if not _legal_all(kernels, states, a):
                 continue
-            if not DETERMINISTIC:        # a constant of the task: numba compiles one way
-                _futures_parallel(states, a, layer, succ, action, nxt, gamma, periodic,
-                                  max_steps, seed, n_u, has_goal,
+            if n_u > 0:                  # stochastic: every particle's own rollouts
+                _futures_parallel(kernels, states, a, layer, succ, action, nxt, gamma,
+                                  periodic, max_steps, seed, n_u, has_goal,
                                   imm, obs_k, run_k, imm_c, val_k, con_k)
             else:
                 for j in range(n):
-                    _first_step(states, j, a, layer, succ, gamma, has_goal, seed, outs[j], u,
-                                imm, obs_k, run_k, imm_c)
-                _futures_memo(outs, run_k, imm_c, action, nxt, succ, layer, gamma,
+                    _first_step(kernels, states, j, a, layer, succ, gamma, has_goal, seed,
+                                outs[j], u, imm, obs_k, run_k, imm_c)
+                _futures_memo(kernels, outs, run_k, imm_c, action, nxt, succ, layer, gamma,
                               periodic, max_steps, has_goal, memo, val_k, con_k)
             edges, v_sum, c_sum = _choose_edges(weight, obs_k, run_k, val_k,
                                                 con_k, imm, imm_c, nxt[layer, q], n_obs,
@@ -200,16 +199,16 @@ def improve_node(states, weight, layer, q, action, nxt,
 
 
 @njit(cache=True)
-def _first_step(states, j, a, layer, succ, gamma, has_goal, seed, out, u,
+def _first_step(kernels, states, j, a, layer, succ, gamma, has_goal, seed, out, u,
                 imm, obs_k, run_k, imm_c):
     """Particle j under action a: its reward, observation, whether it goes on to the
     next layer, and its constraint factor so far. True when it goes on (``out`` then
     holds its next state)."""
     _draw(u, seed, j, layer)
-    obs, r, status = step(states[j], a, out, u)
+    obs, r, status = step(kernels, states[j], a, out, u)
     imm[j] = r
     obs_k[j] = obs
-    ok = constraint(out, layer + 1)
+    ok = constraint(kernels, out, layer + 1)
     run_k[j] = status == RUNNING and succ >= 0
     if status != RUNNING:
         done = status == GOAL or not has_goal
@@ -222,8 +221,8 @@ def _first_step(states, j, a, layer, succ, gamma, has_goal, seed, out, u,
 
 
 @njit(cache=True, parallel=True)
-def _futures_parallel(states, a, layer, succ, action, nxt, gamma, periodic, max_steps,
-                      seed, n_u, has_goal, imm, obs_k, run_k, imm_c, val_k, con_k):
+def _futures_parallel(kernels, states, a, layer, succ, action, nxt, gamma, periodic,
+                      max_steps, seed, n_u, has_goal, imm, obs_k, run_k, imm_c, val_k, con_k):
     """The particle loop of ``improve_node`` on all cores, for models without the memo
     (stochastic or periodic): every particle's random numbers are its own, so the
     result does not depend on the thread schedule."""
@@ -232,18 +231,18 @@ def _futures_parallel(states, a, layer, succ, action, nxt, gamma, periodic, max_
     for j in prange(n):
         out = np.empty(D, np.int32)
         u = np.empty(max(n_u, 1))
-        if _first_step(states, j, a, layer, succ, gamma, has_goal, seed, out, u,
+        if _first_step(kernels, states, j, a, layer, succ, gamma, has_goal, seed, out, u,
                        imm, obs_k, run_k, imm_c):
             for q2 in range(M):
-                v, c = rollout(action, nxt, succ, q2, out, seed, j, layer + 1,
+                v, c = rollout(kernels, action, nxt, succ, q2, out, seed, j, layer + 1,
                                gamma, periodic, max_steps, n_u, has_goal)
                 val_k[j, q2] = v
                 con_k[j, q2] = c * gamma * imm_c[j]
 
 
 @njit(cache=True, parallel=True)
-def _futures_memo(outs, run_k, imm_c, action, nxt, succ, layer, gamma, periodic, max_steps,
-                  has_goal, memo, val_k, con_k):
+def _futures_memo(kernels, outs, run_k, imm_c, action, nxt, succ, layer, gamma, periodic,
+                  max_steps, has_goal, memo, val_k, con_k):
     """The particle loop of ``improve_node`` for deterministic models, on all cores:
     the memo is only read in the parallel loop, and what it lacked is added after. The
     future of (layer, node, state) is the same wherever it is met, since the state
@@ -260,7 +259,7 @@ def _futures_memo(outs, run_k, imm_c, action, nxt, succ, layer, gamma, periodic,
             if key in memo:
                 v, c = memo[key]
             else:
-                v, c = rollout(action, nxt, succ, q2, outs[j], 0, j, layer + 1, gamma,
+                v, c = rollout(kernels, action, nxt, succ, q2, outs[j], 0, j, layer + 1, gamma,
                                periodic, max_steps, 0, has_goal)
                 missing[j, q2] = True
                 raw_c[j, q2] = c
@@ -273,7 +272,7 @@ def _futures_memo(outs, run_k, imm_c, action, nxt, succ, layer, gamma, periodic,
 
 
 @njit(cache=True)
-def step_all(states, a, seed, n_u):
+def step_all(kernels, states, a, seed, n_u):
     """Every particle stepped once under action a: the next states, observations, and
     whether each is still running."""
     n, D = states.shape
@@ -283,16 +282,16 @@ def step_all(states, a, seed, n_u):
     u = np.empty(max(n_u, 1))
     for j in range(n):
         _draw(u, seed, j, 0)
-        o, r, status = step(states[j], a, after[j], u)
+        o, r, status = step(kernels, states[j], a, after[j], u)
         obs[j] = o
         running[j] = status == RUNNING
     return after, obs, running
 
 
 @njit(cache=True)
-def _legal_all(states, a):
+def _legal_all(kernels, states, a):
     for j in range(states.shape[0]):
-        if not legal(states[j], a):
+        if not legal(kernels, states[j], a):
             return False
     return True
 
@@ -339,7 +338,7 @@ def _choose_edges(weight, obs_k, run_k, val_k, con_k, imm, imm_c, current, n_obs
 
 
 @njit(cache=True)
-def filter_step(states, weights, a, o, seed, depth, n_u):
+def filter_step(kernels, states, weights, a, o, seed, depth, n_u):
     """One step of the particle filter: every particle moved under action a (its own
     random numbers), then weighted by the likelihood of the observation o. Returns the
     moved particles, their new (unnormalised) weights and the first fault status met
@@ -353,15 +352,15 @@ def filter_step(states, weights, a, o, seed, depth, n_u):
         if weights[j] <= 0.0:
             after[j] = states[j]
             continue
-        if not legal(states[j], a):
+        if not legal(kernels, states[j], a):
             after[j] = states[j]
             continue
         _draw(u, seed, j, depth)
-        _, _, status = step(states[j], a, after[j], u)
+        _, _, status = step(kernels, states[j], a, after[j], u)
         if status < 0:
             fault = status if fault == 0 else fault
             continue
-        p = obs_likelihood(states[j], a, after[j], o)
+        p = obs_likelihood(kernels, states[j], a, after[j], o)
         if p < 0:
             fault = int(p) if fault == 0 else fault
             continue
@@ -370,7 +369,7 @@ def filter_step(states, weights, a, o, seed, depth, n_u):
 
 
 @njit(cache=True)
-def expected_rewards(states, weights, n_actions, is_oracle, seed, depth, n_u):
+def expected_rewards(kernels, states, weights, n_actions, is_oracle, seed, depth, n_u):
     """Per action, the belief's expected immediate reward; -inf for questions and for
     actions not legal in every particle (the greedy baseline's choice)."""
     n, D = states.shape
@@ -378,12 +377,12 @@ def expected_rewards(states, weights, n_actions, is_oracle, seed, depth, n_u):
     after = np.empty(D, np.int32)
     u = np.empty(max(n_u, 1))
     for a in range(n_actions):
-        if is_oracle[a] or not _legal_all(states, a):
+        if is_oracle[a] or not _legal_all(kernels, states, a):
             continue
         total = 0.0
         for j in range(n):
             _draw(u, seed, j, depth)
-            _, r, _ = step(states[j], a, after, u)
+            _, r, _ = step(kernels, states[j], a, after, u)
             total += weights[j] * r
         out[a] = total
     return out
@@ -402,17 +401,17 @@ def _episode_records(E):
 
 
 @njit(cache=True)
-def _episode_step(e, k, s, a, out, u, seed, gamma, g, records, is_oracle):
+def _episode_step(kernels, e, k, s, a, out, u, seed, gamma, g, records, is_oracle):
     """Action a at step k of episode e: the records take its reward, the action, the
     question and the constraint; returns (observation, status, discount after it)."""
     disc, steps, final, kept, asked = records
     _draw(u, seed, e, k)
-    obs, r, status = step(s, a, out, u)
+    obs, r, status = step(kernels, s, a, out, u)
     disc[e] += g * r
     steps[e] += 1
     asked[e] += is_oracle[a]
     s[:] = out
-    if not constraint(s, k + 1):
+    if not constraint(kernels, s, k + 1):
         kept[e] = False
     if status != RUNNING:
         final[e] = status
@@ -420,7 +419,7 @@ def _episode_step(e, k, s, a, out, u, seed, gamma, g, records, is_oracle):
 
 
 @njit(cache=True)
-def episodes(S0, action, nxt, periodic, gamma, seed, n_u, is_oracle, max_steps):
+def episodes(kernels, S0, action, nxt, periodic, gamma, seed, n_u, is_oracle, max_steps):
     """Follow the graph from each initial state: discounted reward, actions, final
     status, whether every constraint held, questions asked."""
     E, D = S0.shape
@@ -434,11 +433,11 @@ def episodes(S0, action, nxt, periodic, gamma, seed, n_u, is_oracle, max_steps):
         layer, q, g = 0, 0, 1.0
         for k in range(max_steps):
             a = np.int64(action[layer, q])
-            if not legal(s, a):
+            if not legal(kernels, s, a):
                 final[e] = STUCK
                 break
-            obs, status, g = _episode_step(e, k, s, a, out, u, seed, gamma, g, records,
-                                           is_oracle)
+            obs, status, g = _episode_step(kernels, e, k, s, a, out, u, seed, gamma, g,
+                                           records, is_oracle)
             if status != RUNNING:
                 break
             layer += 1
@@ -451,7 +450,7 @@ def episodes(S0, action, nxt, periodic, gamma, seed, n_u, is_oracle, max_steps):
 
 
 @njit(cache=True)
-def random_episodes(S0, n_actions, is_oracle, gamma, seed, n_u, max_steps):
+def random_episodes(kernels, S0, n_actions, is_oracle, gamma, seed, n_u, max_steps):
     """Uniform over the legal actions that are not questions, with no memory (thesis
     §4.3.1.2); runs until a terminal state or max_steps."""
     E, D = S0.shape
@@ -466,15 +465,15 @@ def random_episodes(S0, n_actions, is_oracle, gamma, seed, n_u, max_steps):
         for k in range(max_steps):
             n = 0
             for a in range(n_actions):
-                if not is_oracle[a] and legal(s, a):
+                if not is_oracle[a] and legal(kernels, s, a):
                     options[n] = a
                     n += 1
             if n == 0:
                 final[e] = STUCK
                 break
             a = options[min(int(uniform(seed, e, k, 1_000_003) * n), n - 1)]
-            obs, status, g = _episode_step(e, k, s, a, out, u, seed, gamma, g, records,
-                                           is_oracle)
+            obs, status, g = _episode_step(kernels, e, k, s, a, out, u, seed, gamma, g,
+                                           records, is_oracle)
             if status != RUNNING:
                 break
     return records

@@ -1,0 +1,108 @@
+"""A task's kernels as a table of function addresses, so that one compiled copy of the
+planning passes serves every task.
+
+numba compiles a jitted function for the globals it calls; passes that called a task's
+``step`` by name had to be compiled again for every task (tens of seconds on a fresh
+cache). Here a task's four kernels travel as an int64 array of addresses instead, and
+the passes call them through numba's first-class function type. The array is a plain
+argument, so the passes compile once, are cached beside this package, and a call from
+Python costs what any array argument costs.
+
+``step(k, s, a, out, u)`` and its siblings are what the passes call; ``kernel_table``
+builds ``k`` for a compiled Model and checks that each kernel's compiled signature is
+the one the passes are typed for (a mismatch would be undefined behaviour, so it is an
+error here).
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.core.errors import NumbaExperimentalFeatureWarning
+from numba.experimental.function_type import _get_jit_address, _get_wrapper_address
+from numba.extending import intrinsic
+
+# numba calls its first-class function type experimental; the passes use the one part
+# of it that is stable (calling a compiled function through its address).
+warnings.filterwarnings("ignore", category=NumbaExperimentalFeatureWarning)
+
+_state = types.int32[::1]
+SIGNATURES = {
+    "step": types.Tuple((types.int64, types.float64, types.int64))(
+        _state, types.int64, _state, types.float64[::1]),
+    "legal": types.boolean(_state, types.int64),
+    "constraint": types.boolean(_state, types.int64),
+    "obs_likelihood": types.float64(_state, types.int64, _state, types.int64),
+}
+NAMES = tuple(SIGNATURES)            # the table holds (jit address, C address) per name
+
+
+def _function_maker(signature):
+    """An intrinsic turning (jit address, C address) into a callable of ``signature``."""
+    fnty = types.FunctionType(signature)
+
+    @intrinsic
+    def as_function(typingctx, jit_addr, c_addr):
+        def codegen(context, builder, sig, args):
+            pointer = context.get_value_type(types.voidptr)
+            function = cgutils.create_struct_proxy(fnty)(context, builder)
+            function.jit_addr = builder.inttoptr(args[0], pointer)
+            function.c_addr = builder.inttoptr(args[1], pointer)
+            function.py_addr = ir.Constant(pointer, None)
+            return function._getvalue()
+        return fnty(types.int64, types.int64), codegen
+
+    return as_function
+
+
+_as_step = _function_maker(SIGNATURES["step"])
+_as_legal = _function_maker(SIGNATURES["legal"])
+_as_constraint = _function_maker(SIGNATURES["constraint"])
+_as_obs_likelihood = _function_maker(SIGNATURES["obs_likelihood"])
+
+
+@njit(cache=True)
+def step(k, s, a, out, u):
+    return _as_step(k[0], k[1])(s, a, out, u)
+
+
+@njit(cache=True)
+def legal(k, s, a):
+    return _as_legal(k[2], k[3])(s, a)
+
+
+@njit(cache=True)
+def constraint(k, s, t):
+    return _as_constraint(k[4], k[5])(s, t)
+
+
+@njit(cache=True)
+def obs_likelihood(k, s, a, s_next, o):
+    return _as_obs_likelihood(k[6], k[7])(s, a, s_next, o)
+
+
+class KernelSignatureError(TypeError):
+    """A task's kernel compiled to a signature the passes cannot call."""
+
+
+def kernel_table(kernels) -> np.ndarray:
+    """The int64 address table of a compiled kernels module (each kernel compiled for
+    the passes' signature on first use, and cached with the task)."""
+    table = []
+    for name in NAMES:
+        dispatcher = getattr(kernels, name)
+        expected = SIGNATURES[name]
+        result = dispatcher.get_compile_result(expected)
+        # a kernel that always answers the same (`return True`) is typed as a literal;
+        # a literal has the representation of its type
+        if types.unliteral(result.signature.return_type) != expected.return_type:
+            raise KernelSignatureError(
+                f"kernel {name} returns {result.signature.return_type}, the planning "
+                f"passes call it as returning {expected.return_type}")
+        table += [_get_jit_address(dispatcher, expected),
+                  _get_wrapper_address(dispatcher, expected)]
+    return np.array(table, np.int64)
