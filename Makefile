@@ -11,6 +11,8 @@ $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 	$(BIN)/python -m pip install -q -e '.[test]'
+	# the planning passes serve every task: compiled once here, not at the first plan
+	$(BIN)/python -m ipu.runtime.planner
 	touch $(STAMP)
 
 # The reference task end to end: check, plan, simulate, draw, run one trial that keeps

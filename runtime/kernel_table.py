@@ -8,10 +8,10 @@ the passes call them through numba's first-class function type. The array is a p
 argument, so the passes compile once, are cached beside this package, and a call from
 Python costs what any array argument costs.
 
-``step(k, s, a, out, u)`` and its siblings are what the passes call; ``kernel_table``
-builds ``k`` for a compiled Model and checks that each kernel's compiled signature is
-the one the passes are typed for (a mismatch would be undefined behaviour, so it is an
-error here).
+``step(kernels, s, a, out, u)`` and its siblings are what the passes call;
+``kernel_table`` builds the table for a compiled Model, each kernel compiled for the
+signature the passes are typed for (a kernel compiled to another one is refused:
+calling it would be undefined behaviour).
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ import numpy as np
 from llvmlite import ir
 from numba import njit, types
 from numba.core import cgutils
-from numba.core.errors import NumbaExperimentalFeatureWarning
+from numba.core.errors import NumbaError, NumbaExperimentalFeatureWarning
 from numba.experimental.function_type import _get_jit_address, _get_wrapper_address
 from numba.extending import intrinsic
 
@@ -39,6 +39,8 @@ SIGNATURES = {
     "obs_likelihood": types.float64(_state, types.int64, _state, types.int64),
 }
 NAMES = tuple(SIGNATURES)            # the table holds (jit address, C address) per name
+# numba's cache of runtime/passes.py is keyed on that file alone: a change to the
+# signatures or intrinsics here must come with a change there (its cache is dropped).
 
 
 def _function_maker(signature):
@@ -66,23 +68,23 @@ _as_obs_likelihood = _function_maker(SIGNATURES["obs_likelihood"])
 
 
 @njit(cache=True)
-def step(k, s, a, out, u):
-    return _as_step(k[0], k[1])(s, a, out, u)
+def step(kernels, s, a, out, u):
+    return _as_step(kernels[0], kernels[1])(s, a, out, u)
 
 
 @njit(cache=True)
-def legal(k, s, a):
-    return _as_legal(k[2], k[3])(s, a)
+def legal(kernels, s, a):
+    return _as_legal(kernels[2], kernels[3])(s, a)
 
 
 @njit(cache=True)
-def constraint(k, s, t):
-    return _as_constraint(k[4], k[5])(s, t)
+def constraint(kernels, s, t):
+    return _as_constraint(kernels[4], kernels[5])(s, t)
 
 
 @njit(cache=True)
-def obs_likelihood(k, s, a, s_next, o):
-    return _as_obs_likelihood(k[6], k[7])(s, a, s_next, o)
+def obs_likelihood(kernels, s, a, s_next, o):
+    return _as_obs_likelihood(kernels[6], kernels[7])(s, a, s_next, o)
 
 
 class KernelSignatureError(TypeError):
@@ -94,15 +96,15 @@ def kernel_table(kernels) -> np.ndarray:
     the passes' signature on first use, and cached with the task)."""
     table = []
     for name in NAMES:
-        dispatcher = getattr(kernels, name)
-        expected = SIGNATURES[name]
-        result = dispatcher.get_compile_result(expected)
-        # a kernel that always answers the same (`return True`) is typed as a literal;
-        # a literal has the representation of its type
-        if types.unliteral(result.signature.return_type) != expected.return_type:
+        dispatcher, expected = getattr(kernels, name), SIGNATURES[name]
+        try:
+            # compiles for `expected` if needed; refuses an existing compilation whose
+            # return value is represented otherwise (a literal True is a boolean)
+            dispatcher.get_compile_result(expected)
+        except NumbaError as exc:
             raise KernelSignatureError(
-                f"kernel {name} returns {result.signature.return_type}, the planning "
-                f"passes call it as returning {expected.return_type}")
+                f"kernel {name} cannot be called by the planning passes as {expected}: "
+                f"{str(exc).splitlines()[0]}") from None
         table += [_get_jit_address(dispatcher, expected),
                   _get_wrapper_address(dispatcher, expected)]
     return np.array(table, np.int64)

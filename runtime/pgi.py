@@ -380,7 +380,7 @@ def replace_duplicates(model, p, graph, beliefs: dict, layer: int, rng) -> list[
     freed = []
     for i, q in enumerate(used):
         S, W = beliefs[(layer, q)]
-        a = graph.action[layer, q]
+        a = int(graph.action[layer, q])
         _, obs, running = p.step_all(S, a, 0, model.n_uniforms)
         seen = np.unique(obs[running])
         for twin in used[:i]:

@@ -89,7 +89,6 @@ def test_a_plan_for_a_busy_person_follows_its_no_answer_branch(box_model):
     assert trial.replans == 0
 
 
-@pytest.mark.slow     # replanning compiles the planner's passes for one more task (~35 s)
 def test_without_a_no_answer_branch_the_executor_replans(box_model):
     trial = unanswered_trial(box_model(**QUESTIONS), seed=3)
     assert_counted_and_learnt_nothing(trial)

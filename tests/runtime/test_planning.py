@@ -36,7 +36,6 @@ def test_the_exact_policy_as_a_graph_earns_its_value(box_model):
                                                          abs=stats.ci95_discounted_reward + 0.3)
 
 
-@pytest.mark.slow                      # a task compiled of its own: ~30-40 s
 def test_foundation_setting_needs_exactly_n_minus_1_actions(box_model):
     # Boxes of sizes 1..n with the largest as foundation: no exploration is needed.
     model = box_model(boxes=4, setting="foundation")
@@ -59,7 +58,6 @@ def test_impossible_settings_are_refused(box_model, field, value):
         plan_pgi(box_model(boxes=2), settings)
 
 
-@pytest.mark.slow                      # a task compiled of its own: ~30-40 s
 def test_questions_pay_at_height_limit_one(box_model):
     # With a fall above level 1 fatal, asking beats trying (thesis §5.3, E7).
     quiet = box_model(boxes=4, height_limit=1, questions=0)
@@ -73,11 +71,9 @@ def test_questions_pay_at_height_limit_one(box_model):
     assert stats.mean_discounted_reward >= 0.97 * v_ask - stats.ci95_discounted_reward
 
 
-@pytest.mark.parametrize("yellow", [pytest.param(y, marks=pytest.mark.slow) if y != 2 else y
-                                    for y in range(5)])
+@pytest.mark.parametrize("yellow", range(5))
 def test_colour_constraint_is_met_when_it_can_be(box_model, yellow):
-    # Thesis E9: six boxes, 0..4 of the five movable ones yellow (each count is a task
-    # compiled of its own, so the default suite keeps one).
+    # Thesis E9: six boxes, 0..4 of the five movable ones yellow.
     model = box_model(boxes=6, prefs="tasks/prefs/no_yellow_on_level_1.yaml",
                       yellow_boxes=yellow)
     plan = plan_pgi(model, PGISettings(length=15, width=10, particles=300, iterations=20,
