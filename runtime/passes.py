@@ -110,15 +110,22 @@ def rollout(kernels, action, nxt, layer, q, s, seed, particle, depth,
 
 
 @njit(cache=True)
-def state_key(layer, q, s):
-    """64-bit FNV-1a hash of (layer, node, state): the memo key of a deterministic model."""
+def state_hash(layer, s):
+    """64-bit FNV-1a hash of (layer, state)."""
     h = np.uint64(14695981039346656037)
     prime = np.uint64(1099511628211)
     h = (h ^ np.uint64(layer)) * prime
-    h = (h ^ np.uint64(q)) * prime
     for x in s:
         h = (h ^ np.uint64(np.uint32(x))) * prime
-    return np.int64(h)
+    return h
+
+
+@njit(cache=True)
+def state_key(h, q):
+    """The memo key of (layer, node q, state) of a deterministic model, from the hash of
+    (layer, state): computed once per state and combined with each node."""
+    prime = np.uint64(1099511628211)
+    return np.int64(((h ^ np.uint64(q)) * prime) ^ (h >> np.uint64(29)))
 
 
 @njit(cache=True)
@@ -176,8 +183,12 @@ def improve_node(kernels, states, weight, layer, q, action, nxt,
                 for j in range(n):
                     _first_step(kernels, states, j, a, layer, succ, gamma, has_goal, seed,
                                 outs[j], u, imm, obs_k, run_k, imm_c)
-                _futures_memo(kernels, outs, run_k, imm_c, action, nxt, succ, layer, gamma,
-                              periodic, max_steps, has_goal, memo, val_k, con_k)
+                if periodic:
+                    _futures_memo(kernels, outs, run_k, imm_c, action, nxt, succ, layer,
+                                  gamma, periodic, max_steps, has_goal, memo, val_k, con_k)
+                else:
+                    _futures_layered(kernels, outs, run_k, imm_c, action, nxt, succ, gamma,
+                                     has_goal, memo, val_k, con_k)
             edges, v_sum, c_sum = _choose_edges(weight, obs_k, run_k, val_k,
                                                 con_k, imm, imm_c, nxt[layer, q], n_obs,
                                                 gamma, objective)
@@ -254,8 +265,9 @@ def _futures_memo(kernels, outs, run_k, imm_c, action, nxt, succ, layer, gamma, 
     for j in prange(n):
         if not run_k[j]:
             continue
+        h = state_hash(succ, outs[j])
         for q2 in range(M):
-            key = state_key(succ, q2, outs[j])
+            key = state_key(h, q2)
             if key in memo:
                 v, c = memo[key]
             else:
@@ -266,9 +278,88 @@ def _futures_memo(kernels, outs, run_k, imm_c, action, nxt, succ, layer, gamma, 
             val_k[j, q2] = v
             con_k[j, q2] = c * gamma * imm_c[j]
     for j in range(n):
+        h = state_hash(succ, outs[j])
         for q2 in range(M):
             if missing[j, q2]:
-                memo[state_key(succ, q2, outs[j])] = (val_k[j, q2], raw_c[j, q2])
+                memo[state_key(h, q2)] = (val_k[j, q2], raw_c[j, q2])
+
+
+@njit(cache=True)
+def _futures_layered(kernels, outs, run_k, imm_c, action, nxt, succ, gamma, has_goal, memo,
+                     val_k, con_k):
+    """The particle loop of ``improve_node`` for a deterministic model and a graph that
+    is not periodic: every future comes from ``future``, which memoises each (layer,
+    node, state) it passes, so a path is followed once per backward pass however many
+    nodes lead into it (one core: the memo grows as it goes)."""
+    n, D = outs.shape
+    M = action.shape[1]
+    path = np.empty((action.shape[0], 3))
+    keys = np.empty(action.shape[0], np.int64)
+    cur, out = np.empty(D, np.int32), np.empty(D, np.int32)
+    for j in range(n):
+        if not run_k[j]:
+            continue
+        h = state_hash(succ, outs[j])
+        for q2 in range(M):
+            key = state_key(h, q2)
+            if key in memo:
+                v, c = memo[key]
+            else:
+                cur[:] = outs[j]
+                v, c = future(kernels, action, nxt, succ, q2, cur, out, gamma, has_goal,
+                              memo, path, keys)
+            val_k[j, q2] = v
+            con_k[j, q2] = c * gamma * imm_c[j]
+
+
+@njit(cache=True)
+def future(kernels, action, nxt, layer, q, cur, out, gamma, has_goal, memo, path, keys):
+    """(value, constraint value) of following a graph that is not periodic from node
+    (layer, q) in state ``cur`` of a deterministic model: what ``rollout`` returns,
+    computed backwards as r + gamma * (the future of the next node), and every (layer,
+    node, state) on the way memoised. ``cur`` is overwritten; ``out``, ``path`` and
+    ``keys`` are scratch (a state; one row per layer)."""
+    N = action.shape[0]
+    u = np.empty(1)
+    depth = 0
+    tail_v, tail_c = 0.0, 0.0
+    while True:
+        key = state_key(state_hash(layer, cur), q)
+        if key in memo:
+            tail_v, tail_c = memo[key]
+            break
+        a = np.int64(action[layer, q])
+        if not legal(kernels, cur, a):
+            memo[key] = (0.0, 0.0)
+            break
+        obs, r, status = step(kernels, cur, a, out, u)
+        ok = constraint(kernels, out, layer + 1)
+        keys[depth] = key
+        path[depth, 0] = r
+        if status != RUNNING:
+            done = status == GOAL or not has_goal
+            path[depth, 1] = gamma if ok and done else 0.0
+            path[depth, 2] = 0.0          # the future ends here
+        elif layer + 1 == N:
+            path[depth, 1] = 0.0 if has_goal or not ok else gamma
+            path[depth, 2] = 0.0
+        else:
+            path[depth, 1] = gamma if ok else 0.0
+            path[depth, 2] = 1.0          # the future goes on at the next node
+        depth += 1
+        if path[depth - 1, 2] == 0.0:
+            break
+        q = nxt[layer, q, obs]
+        layer += 1
+        cur[:] = out
+    for i in range(depth - 1, -1, -1):
+        r, factor, goes_on = path[i, 0], path[i, 1], path[i, 2]
+        if goes_on > 0.0:
+            tail_v, tail_c = r + gamma * tail_v, factor * tail_c
+        else:
+            tail_v, tail_c = r, factor
+        memo[keys[i]] = (tail_v, tail_c)
+    return tail_v, tail_c
 
 
 @njit(cache=True)
