@@ -34,7 +34,9 @@ def plan_flat_pgi(flat, length: int, width: int, iterations: int, seed: int,
                   periodic: bool, epsilon: float = 1e-6, patience: int = 5,
                   progress=None) -> FlatPlan:
     start = time.perf_counter()
-    d = _Model.of(flat)
+    # the graph's alpha vectors are sparse-times-dense products: no Perseus limit, only
+    # the flat model's (pgi.EXACT_STATES)
+    d = _Model.of(flat, max_states=flat.shape[0])
     S, A, O = flat.shape
     rng = np.random.default_rng(seed)
     action = rng.integers(0, A, size=(length, width)).astype(np.int32)

@@ -119,11 +119,11 @@ class _Model:
     gamma: float
 
     @classmethod
-    def of(cls, flat) -> "_Model":
+    def of(cls, flat, max_states: int = MAX_STATES) -> "_Model":
         S, A, _ = flat.shape
-        if S > MAX_STATES:
+        if S > max_states:
             raise ValueError(f"{S:,} states is too many for this Perseus solver "
-                             f"(limit {MAX_STATES:,})")
+                             f"(limit {max_states:,})")
         if not 0 < flat.discount < 1:
             raise ValueError(f"Perseus needs a discount below 1, not {flat.discount}")
         a, s, t = np.asarray(flat.T_index).T

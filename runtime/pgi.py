@@ -26,6 +26,7 @@ OBJECTIVES = {"reward": passes.REWARD, "constraint": passes.LEXICOGRAPHIC,
 
 EVALUATIONS = ("auto", "rollout", "exact")
 AUTO_FLAT_STATES = 2_000             # auto: exact evaluation up to this many flat states
+EXACT_STATES = 50_000                # --evaluation exact: at most this many
 
 
 class SettingsError(ValueError):
@@ -176,7 +177,7 @@ def _flat_model(model, settings):
     if settings.evaluation == "auto" and (model.n_uniforms == 0 or
                                           settings.objective != "reward"):
         return None
-    limit = AUTO_FLAT_STATES if settings.evaluation == "auto" else 50_000
+    limit = AUTO_FLAT_STATES if settings.evaluation == "auto" else EXACT_STATES
     try:
         return enumerate_model(model.task, limit)
     except CheckError as exc:
