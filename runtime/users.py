@@ -25,7 +25,8 @@ class TruthfulUser:
 
 
 class NoisyUser:
-    """Right with probability p; otherwise one of the other possible answers."""
+    """Right with probability p; otherwise one of the other answers the object asked
+    about can have (never "no answer", never a value outside its domain)."""
 
     def __init__(self, p: float, seed: int):
         self.p, self.rng = p, np.random.default_rng([seed, 17])
@@ -33,7 +34,7 @@ class NoisyUser:
     def answer(self, model, action: int, world_obs: int) -> int:
         if self.rng.random() < self.p:
             return world_obs
-        others = [o for o in answers_of(model, action) if o != world_obs]
+        others = [o for o, _ in answer_choices(model, action) if o != world_obs]
         return int(self.rng.choice(others)) if others else world_obs
 
 

@@ -144,3 +144,14 @@ def test_a_person_at_the_terminal_picks_an_answer_by_number(box_model):
     assert model.obs_names[answer] == "answer coin=1"
     assert said[0] == "The robot asks: what is the coin of unknown_1?"
     assert sum("please type a number" in line for line in said) == 2
+
+
+def test_a_noisy_user_never_answers_with_silence(box_model):
+    # with an availability below 1 the question's answers include "no answer": a wrong
+    # answer is still an answer
+    model = box_model(boxes=3, questions=2, answer_availability=0.9)
+    ask = model.action_names.index("ask(unknown_2)")
+    user = NoisyUser(0.0, seed=3)
+    right = model.obs_names.index("answer coin=1")
+    given = {model.obs_names[user.answer(model, ask, right)] for _ in range(50)}
+    assert given == {"answer coin=0"}
