@@ -26,8 +26,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = Parser(prog="ipu", description="Interactive planning under uncertainty: check, "
                "compile and plan robot manipulation tasks written in YAML.",
                epilog="example: ipu check tasks/box_stacking.yaml -p boxes=5")
-    from . import (agreement_cmd, bridge_cmd, commands, compile_cmd, export_cmd, plan_cmd,
-                   run_cmd)
+    from . import (agreement_cmd, bridge_cmd, commands, compile_cmd, doc_cmd, export_cmd,
+                   plan_cmd, run_cmd)
     p.add_argument("--version", action="version", version=f"ipu {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     commands.add_check(sub)
@@ -40,6 +40,7 @@ def build_parser() -> argparse.ArgumentParser:
     agreement_cmd.add_agreement(sub)
     export_cmd.add_export(sub)
     commands.add_schema(sub)
+    doc_cmd.add_doc(sub)
     return p
 
 
