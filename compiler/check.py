@@ -72,6 +72,7 @@ def check_task(spec, options: CheckOptions | None = None) -> ir.TaskIR:
     default_obs = _default_observe(spec, typer, diag)
     goal, risk, rewards = _outcomes(spec, typer, diag)
     constraints = _constraints(spec, options.prefs, typer, diag)
+    properties = _properties(spec, typer, diag)
     world = declare_world(spec, typer, actions, diag)
     diag.raise_if_any()
     grounded = ground_actions(actions, sym, options.max_actions)
@@ -81,7 +82,7 @@ def check_task(spec, options: CheckOptions | None = None) -> ir.TaskIR:
         ground_actions=grounded, settle_rounds=rounds, settle=settle, observe=default_obs,
         goal=goal, risk=risk, reward_goal=rewards[0], reward_risk=rewards[1],
         reward_step=rewards[2], discount=discount, horizon=horizon, questions=questions,
-        constraints=constraints, world=world)
+        constraints=constraints, world=world, properties=properties)
     _summarize(task, sym, spec)
     task.warnings = diag.warnings + _warnings(task, spec)
     return task
@@ -219,6 +220,21 @@ def _outcomes(spec, typer: Typer, diag):
             diag.error(err)
     rewards = _rewards(spec, typer, diag)
     return goal, tuple(risks), rewards
+
+
+def _properties(spec, typer: Typer, diag) -> list[ir.PropertyCheck]:
+    out = []
+    for name, prop in spec.properties.items():
+        raw = prop.formula
+        try:
+            expr = typer.boolean(text.expression(raw, spec.span),
+                                 Ctx(f"property '{name}'", pre=True))
+        except TaskError as err:
+            diag.error(err)
+            continue
+        out.append(ir.PropertyCheck(str(name), prop.kind, expr, str(prop.doc or ""),
+                                    text.span_of(raw, spec.span)))
+    return out
 
 
 def _rewards(spec, typer, diag):

@@ -34,7 +34,7 @@ from .layout import Layout, build_layout
 from .observations import Alphabet, build_alphabet, oracle_channel
 from .types import FLOAT, INT
 
-CODEGEN_VERSION = "1"          # bump whenever the generated code changes (cache key)
+CODEGEN_VERSION = "2"          # bump whenever the generated code changes (cache key)
 INT32 = (-(2 ** 31), 2 ** 31 - 1)
 INT64 = (-(2 ** 63), 2 ** 63 - 1)
 MAX_LOOP = 10_000_000          # iterations of one aggregate or `every` loop nest
@@ -938,7 +938,7 @@ class Codegen:
         steps = [self.step_function(i, s, rule_names) for i, s in enumerate(schemas)]
         kernels = [self.k_legal(schemas), self.k_step(steps), self.k_likelihood(schemas),
                    self.k_constraint(), self.k_predicate("goal"), self.k_predicate("risk"),
-                   K_SAMPLE, K_BATCH]
+                   self.k_properties(), K_SAMPLE, K_BATCH]
         return Generated(self.assemble(kernels), self.faults, self.n_uniforms(schemas))
 
     def k_legal(self, schemas) -> str:
@@ -1003,6 +1003,16 @@ class Codegen:
         faults = any(self.can_fault(e) for e in exprs)
         return self._predicate_kernel(which, ["s"], body, faults,
                                       f"Whether the {which} holds in state s (no pre(): pre = s).")
+
+    def k_properties(self) -> str:
+        body, faults = ["t = np.int64(s[T])", "pt = np.int64(pre[T])"], False
+        for k, prop in enumerate(self.task.properties):
+            faults = faults or self.can_fault(prop.expr)
+            body += [f"# {self.where(prop.span, 'property ' + prop.name)} ({prop.kind})",
+                     f"if k == {k}:", f"    return {self.x(prop.expr, Scope())}"]
+        body.append("return False")
+        return self._fault_kernel("property_value", ["s", "pre", "k"], body, faults, "s",
+                                  K_PROPERTY_DOC, "False")
 
     def _predicate_kernel(self, name, params, body, faults, doc) -> str:
         return self._fault_kernel(name, params, body, faults, "s", doc, "False")
@@ -1222,6 +1232,11 @@ _FUNC_FAULTS = {
     "round": "round() of an infinite or undefined number",
     "int": "int() of an infinite or undefined number",
 }
+
+
+K_PROPERTY_DOC = """property_value(s, pre, k): the value of the formula of property k (in
+the order of the file) in state s, pre() reading pre, the state before the last action
+(s itself in an initial state); False when it faults."""
 
 
 def _kernel(name, params, body, doc) -> str:

@@ -151,6 +151,10 @@ class Interpreter:
                 return False
         return True
 
+    def property_value(self, s, pre, k: int) -> bool:
+        """The value of property k's formula in s, pre() reading pre."""
+        return bool(evaluate(self.task.properties[k].expr, self.env(s, pre)))
+
     def step(self, s, a: int, u) -> StepResult:
         action = self.task.ground_actions[a]
         schema = self.task.actions[action.schema]

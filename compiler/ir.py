@@ -331,6 +331,18 @@ class Constraint:
 
 
 @dataclass(frozen=True)
+class PropertyCheck:
+    """A property of the model for `ipu test`: ``expr`` must hold in every reachable
+    state (invariant), in none (never), or in some (reachable)."""
+
+    name: str
+    kind: str                          # invariant | never | reachable
+    expr: Expr
+    doc: str
+    span: Span | None
+
+
+@dataclass(frozen=True)
 class BodyBinding:
     """The objects of one type as rigid bodies of the physical world (task units, kg).
 
@@ -403,6 +415,7 @@ class TaskIR:
     questions: int
     constraints: list[Constraint]
     world: WorldBinding | None = None
+    properties: list[PropertyCheck] = field(default_factory=list)
     warnings: list = field(default_factory=list)
     stats: dict = field(default_factory=dict)
 

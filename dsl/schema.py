@@ -535,6 +535,39 @@ Constraint = _tagged(
 )
 
 
+PROPERTY_KINDS = ("invariant", "never", "reachable")
+
+
+class PropertyCheck(Spec):
+    """A property the model must have; ``ipu test`` hunts for a counterexample. Exactly
+    one of ``invariant`` (holds in every reachable state), ``never`` (no reachable state
+    satisfies it) and ``reachable`` (some reachable state satisfies it). In a property,
+    ``pre(x)`` is x before the last action (x itself in an initial state)."""
+
+    doc: Str | None = None
+    invariant: Cond | None = None
+    never: Cond | None = None
+    reachable: Cond | None = None
+
+    @model_validator(mode="after")
+    def _one_kind(self):
+        given = [k for k in PROPERTY_KINDS if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise problem("a property says exactly one of invariant, never or reachable"
+                          + (f", not {' and '.join(given)}" if given else ""),
+                          hint="e.g. {invariant: all(b.level >= -1 for b in box)}",
+                          key=given[1] if len(given) > 1 else None)
+        return self
+
+    @property
+    def kind(self) -> str:
+        return next(k for k in PROPERTY_KINDS if getattr(self, k) is not None)
+
+    @property
+    def formula(self):
+        return getattr(self, self.kind)
+
+
 class Requirement(Spec):
     """A check on the parameters; ``message`` is shown when it is false."""
 
@@ -633,6 +666,8 @@ class TaskSpec(Spec):
     """The question budget; 0 when absent."""
     constraints: list[Constraint] = []
     requires: list[Requirement] = []
+    properties: dict[Name, PropertyCheck] = {}
+    """Named properties of the model, checked by `ipu test`."""
     plugins: dict[Name, Str] = {}
     world: WorldSpec | None = None
     """How the task maps to a physical world (bodies, arm motions, read-back)."""

@@ -147,6 +147,18 @@ discount: discount
 horizon: max_actions
 questions: questions
 
+# Checked by `ipu test tasks/bookshelf.yaml` (pre(x): x before the last action).
+properties:
+  shelves_never_overfill:
+    doc: No shelf holds more books than it has slots.
+    invariant: all(count(b for b in book if b.on == s.level) <= s.slots for s in shelf)
+  a_shelved_book_has_a_shelf:
+    doc: A book is on the table (-1) or on a shelf that exists.
+    invariant: all(b.on == -1 or any(s.level == b.on for s in shelf) for b in book)
+  the_goal_is_reachable:
+    doc: Every book can be shelved.
+    reachable: all(b.on >= 0 for b in book)
+
 constraints:
   # The user's wish, in the form a preferences dialog generates (thesis §3.3.2):
   # every red book, at every time step, stands anywhere but on level 2 (the top shelf).

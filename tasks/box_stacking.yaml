@@ -376,6 +376,25 @@ discount: discount
 horizon: max_actions
 questions: questions
 
+# What the model must satisfy; `ipu test tasks/box_stacking.yaml` hunts for a state
+# that breaks one of them (pre(x) is x before the last action).
+properties:
+  one_tower:
+    doc: The boxes out of storage form one tower, exactly one box on each level 0..top.
+    invariant: all(count(b for b in box if b.level == k) == 1 for k in 0..top)
+  foundation_stays:
+    doc: The foundation stays on level 0 and never moves.
+    invariant: all(b.level == 0 and b.x == pre(b.x) for b in box if b.fixed)
+  stored_at_zero:
+    doc: A box in storage is kept at x = 0, so that equal situations are equal states.
+    invariant: all(b.x == 0 for b in box if b.level == -1)
+  nothing_breaks_without_a_limit:
+    doc: With no height limit nothing can break.
+    never: height_limit >= boxes and any(b.broken for b in box)
+  a_tower_can_be_built:
+    doc: Some way of acting finishes the tower.
+    reachable: all(b.level >= 0 for b in box)
+
 world:
   doc: >
     Each box is a rigid body one unit high: a uniform paper shell plus the coin, a point

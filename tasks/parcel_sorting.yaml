@@ -66,3 +66,9 @@ risk: any(p.at == shelf and p.weight == heavy for p in parcel)
 reward: {goal: 20, risk: -20}
 discount: 0.95
 horizon: max_actions
+
+# Checked by `ipu test tasks/parcel_sorting.yaml`.
+properties:
+  the_goal_is_reachable:
+    doc: Every parcel can be brought to its place.
+    reachable: all(p.at == right_place(p) for p in parcel)

@@ -165,3 +165,15 @@ observe: {}
 goal: rover.x == n
 reward: {goal: exit_reward}
 discount: discount
+
+# Checked by `ipu test tasks/rock_sample.yaml` (pre(x): x before the last action).
+properties:
+  one_cell_at_a_time:
+    doc: Every action moves the rover to a neighbouring cell at most.
+    invariant: abs(rover.x - pre(rover.x)) + abs(rover.y - pre(rover.y)) <= 1
+  rocks_stay_bad:
+    doc: A bad rock never turns good (sampling only makes rocks bad).
+    never: any(not pre(r.good) and r.good for r in rock)
+  the_exit_is_reachable:
+    doc: The rover can leave the grid to the east.
+    reachable: rover.x == n

@@ -75,3 +75,13 @@ actions:
 
 discount: discount
 horizon: horizon
+
+# Checked by `ipu test tasks/tiger.yaml` (pre(x): x before the last action).
+properties:
+  listening_keeps_the_tiger:
+    doc: The tiger moves only when a door is opened, and then to a random door; between
+      two steps it is behind one door, and the clock never passes a horizon that is set.
+    never: horizon > 0 and t > horizon
+  the_tiger_can_be_behind_either_door:
+    doc: Both doors are possible (the prior is not degenerate).
+    reachable: tiger.door == right

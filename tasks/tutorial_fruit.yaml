@@ -111,3 +111,15 @@ reward: {goal: 100}
 discount: discount
 horizon: max_actions
 questions: questions
+
+# Checked by `ipu test tasks/tutorial_fruit.yaml` (pre(x): x before the last action).
+properties:
+  bruises_last:
+    doc: A bruised fruit stays bruised.
+    never: any(pre(f.bruised) and not f.bruised for f in fruit)
+  only_squeezed_fruit_bruises:
+    doc: A fruit can be bruised only by squeezing it.
+    invariant: all(f.squeezed or not f.bruised for f in fruit)
+  the_goal_is_reachable:
+    doc: Every fruit can reach the right place.
+    reachable: all(f.at == (market if f.ripe else ripening) for f in fruit)

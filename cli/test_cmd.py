@@ -1,0 +1,137 @@
+"""`ipu test`: hunt for counterexamples to a task's properties, and check the model."""
+
+from __future__ import annotations
+
+import json
+import time
+
+from .commands import add_task_options, compile_checked, count, load_checked, seed
+from .report import EXIT_OK, bad_input
+
+EXIT_PROPERTY_FAILS = 1
+
+
+def add_test(sub) -> None:
+    p = sub.add_parser("test", help="check a task's properties by exploring its model",
+                       description="Explore the model of a task — random initial states "
+                       "from the prior, random legal actions, random outcomes — looking "
+                       "for a state that breaks one of the task's properties; a "
+                       "counterexample is shrunk to a short trace and printed in the task's "
+                       "names. Also runs the model's consistency checks and compares the "
+                       "compiled kernels with the reference interpreter on the explored "
+                       "steps. Exit 1 when a property fails.",
+                       epilog="example: ipu test tasks/box_stacking.yaml -p boxes=4 "
+                       "--examples 500")
+    add_task_options(p)
+    p.add_argument("--examples", type=count(1, 1_000_000), default=200, metavar="N",
+                   help="walks tried per property (default 200)")
+    p.add_argument("--max-steps", type=count(1, 10_000), default=None, metavar="N",
+                   help="actions per walk (default: the task's horizon, at most 30)")
+    p.add_argument("--seed", type=seed, default=0, help="random seed (default 0)")
+    p.add_argument("--exhaustive", action="store_true",
+                   help="visit every reachable state instead (small tasks)")
+    p.add_argument("--max-states", type=count(1, 10_000_000), default=100_000, metavar="N",
+                   help="--exhaustive: refuse more reachable states than this (default "
+                   "100000)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.set_defaults(run=run_test)
+
+
+def run_test(args) -> int:
+    from ipu.compiler.errors import CheckError
+    from ipu.runtime.property_search import exhaust, search
+    from ipu.runtime.testing import check_model
+    _, task = load_checked(args)
+    model = compile_checked(args, task)
+    started = time.perf_counter()
+    if args.exhaustive:
+        try:
+            report = exhaust(model, args.max_states)
+        except CheckError as exc:
+            return bad_input(f"{args.task}: {exc.message}", "test without --exhaustive, or "
+                             "make the task smaller")
+    else:
+        steps = args.max_steps or min(model.horizon or 30, 30)
+        report = search(model, args.examples, args.seed, steps)
+    report.model_problems = check_model(model, seed=args.seed)
+    elapsed = time.perf_counter() - started
+    if args.json:
+        print(json.dumps(report_json(model, report, args.task, elapsed), indent=2))
+    else:
+        print("\n".join(report_lines(model, report, args.task, elapsed)))
+    return EXIT_OK if report.ok else EXIT_PROPERTY_FAILS
+
+
+# ---------------------------------------------------------------- for people
+
+
+def report_lines(model, report, path: str, elapsed: float) -> list[str]:
+    how = (f"{report.states:,} reachable states, every one visited" if report.exhaustive
+           else f"{report.states:,} states visited in {report.examples:,} walks")
+    n = len(report.outcomes)
+    lines = [f"{path}: {n} propert{'y' if n == 1 else 'ies'}; {how} ({elapsed:.1f} s)"]
+    if not n:
+        lines.append("  (the task declares no properties: add a properties: section)")
+    for o in report.outcomes:
+        mark = {True: "ok  ", False: "FAIL", None: "?   "}[o.holds]
+        lines.append(f"  {mark} {o.name} ({o.kind}) {_where(o.span)}")
+        if o.holds is not True:
+            if o.note:
+                lines.append(f"       {o.note}")
+            if o.trace is not None:
+                lines += ["       " + line for line in trace_lines(model, o.trace)]
+    lines.append("  model checks: " + ("ok" if not report.model_problems else
+                                        f"{len(report.model_problems)} problems"))
+    lines += [f"    {p}" for p in report.model_problems]
+    if not report.exhaustive:
+        lines.append("  kernels and interpreter: " + (
+            "agree on every step compared" if not report.engine_mismatches else
+            f"{len(report.engine_mismatches)} steps differ"))
+        lines += [f"    {m}" for m in report.engine_mismatches]
+    return lines
+
+
+def trace_lines(model, trace) -> list[str]:
+    """The counterexample as a person reads it: the first state in full, then each
+    action, what was observed and what changed."""
+    lines = [f"counterexample, {len(trace.steps)} step{'s' * (len(trace.steps) != 1)}:",
+             f"  start: {model.describe_state(trace.initial)}"]
+    before = trace.initial
+    for i, step in enumerate(trace.steps, 1):
+        if step.action < 0:                       # exhaustive: a state, not a walk
+            lines.append(f"  then:  {model.describe_state(step.state)}")
+            continue
+        changed = _changes(model, before, step.state)
+        lines.append(f"  {i}. {model.describe_action(step.action)} -> "
+                     f"{model.describe_obs(step.obs)}; {changed or 'nothing changed'}")
+        before = step.state
+    return lines
+
+
+def _changes(model, before, after) -> str:
+    old = model.describe_state(before).split()
+    new = model.describe_state(after).split()
+    return " ".join(b for a, b in zip(old, new) if a != b and not b.startswith("t="))
+
+
+def _where(span) -> str:
+    return f"{span.file}:{span.line}:{span.col}" if span is not None else ""
+
+
+def report_json(model, report, path: str, elapsed: float) -> dict:
+    def trace(t):
+        if t is None:
+            return None
+        return {"initial": model.describe_state(t.initial),
+                "steps": [{"action": model.describe_action(s.action) if s.action >= 0
+                           else None, "observation": model.describe_obs(s.obs)
+                           if s.obs >= 0 else None, "state": model.describe_state(s.state)}
+                          for s in t.steps]}
+    return {"task": path, "ok": report.ok, "exhaustive": report.exhaustive,
+            "states": report.states, "walks": report.examples, "seconds": round(elapsed, 3),
+            "properties": [{"name": o.name, "kind": o.kind, "holds": o.holds,
+                            "where": _where(o.span), "note": o.note,
+                            "trace": trace(o.trace) if o.holds is False else None}
+                           for o in report.outcomes],
+            "model_problems": report.model_problems,
+            "engine_mismatches": report.engine_mismatches}

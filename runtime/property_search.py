@@ -1,0 +1,206 @@
+"""Hunting for counterexamples to a task's properties (`ipu test`).
+
+A walk is an initial state (drawn from the prior with a seed) and a list of moves, each
+a choice among the legal actions of the state it meets and a seed for the random
+numbers of its step. ``search`` lets hypothesis generate walks and, when one breaks a
+property, shrink it: fewer moves, earlier choices, seed 0 — so the trace a person
+reads is short. ``exhaust`` visits every reachable state of a small task instead (the
+task's flat model), and gives their number.
+
+Properties (compiler/ir.PropertyCheck) are evaluated by the compiled kernel
+``property_value(s, pre, k)``, with pre the state before the last action; an
+``invariant`` is broken by a state where it is false, ``never`` by one where it is
+true, and a ``reachable`` property holds once a state satisfies it.
+"""
+
+from __future__ import annotations
+
+import random
+from dataclasses import dataclass, field
+
+import numpy as np
+
+MAX_CHOICE = 1 << 16
+MAX_SEED = (1 << 32) - 1
+
+
+@dataclass
+class Step:
+    action: int
+    obs: int
+    state: np.ndarray                  # after the action
+
+
+@dataclass
+class Trace:
+    initial: np.ndarray
+    steps: list[Step]
+
+
+@dataclass
+class Outcome:
+    name: str
+    kind: str
+    holds: bool | None                 # None: no witness of a reachable one found by walks
+    span: object
+    trace: Trace | None = None         # the counterexample, or for reachable the witness
+    note: str = ""
+
+
+@dataclass
+class Report:
+    outcomes: list[Outcome]
+    states: int                         # states visited (walks) or reachable (exhaustive)
+    examples: int
+    exhaustive: bool
+    model_problems: list[str] = field(default_factory=list)
+    engine_mismatches: list[str] = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        return (all(o.holds is not False for o in self.outcomes) and not self.model_problems
+                and not self.engine_mismatches)
+
+
+def broken_at(model, k: int, s, pre) -> bool:
+    """Whether state s (after pre) breaks property k, or for a reachable one, meets it."""
+    value = bool(model.kernels.property_value(s, pre, k))
+    return value != (model.task.properties[k].kind == "invariant")
+
+
+# ---------------------------------------------------------------- walks
+
+
+class Walker:
+    """Plays walks on a compiled model and keeps what they visited."""
+
+    def __init__(self, model, max_steps: int, keep: int = 300):
+        self.model, self.max_steps, self.keep = model, max_steps, keep
+        self.states = 0
+        self.transitions: list[tuple[np.ndarray, int, np.ndarray]] = []   # for the interpreter
+        self._u_width = max(model.n_uniforms, 1)
+
+    def play(self, walk) -> Trace:
+        init_seed, moves = walk
+        model, k = self.model, self.model.kernels
+        s = model.sample_initial(1, init_seed)[0]
+        trace = Trace(s, [])
+        self.states += 1
+        mask = np.zeros(model.n_actions, np.bool_)
+        for choice, seed in moves[:self.max_steps]:
+            if k.legal_all(s, mask) < 0 or not mask.any():
+                break
+            legal = np.flatnonzero(mask)
+            a = int(legal[choice % len(legal)])
+            u = model.uniforms(1, seed, self._u_width)[0]
+            out = np.empty_like(s)
+            obs, _, status = k.step(s, a, out, u)
+            if status < 0:
+                raise model.fault_error(status)
+            if len(self.transitions) < self.keep:
+                self.transitions.append((s.copy(), a, u.copy()))
+            trace.steps.append(Step(a, int(obs), out))
+            self.states += 1
+            s = out
+            if status != 0:
+                break
+        return trace
+
+
+def visits(trace: Trace):
+    """(state, pre) of every state of a trace, the initial one first."""
+    yield trace.initial, trace.initial
+    pre = trace.initial
+    for step in trace.steps:
+        yield step.state, pre
+        pre = step.state
+
+
+def _walks(max_steps: int):
+    from hypothesis import strategies as st
+    moves = st.lists(st.tuples(st.integers(0, MAX_CHOICE), st.integers(0, MAX_SEED)),
+                     max_size=max_steps)
+    return st.tuples(st.integers(0, MAX_SEED), moves)
+
+
+def search(model, examples: int, seed: int, max_steps: int) -> Report:
+    """Random walks, hypothesis-driven, against every property of the model."""
+    from hypothesis import HealthCheck, find, settings
+    from hypothesis.errors import NoSuchExample, Unsatisfiable
+    walker = Walker(model, max_steps)
+    rules = settings(max_examples=examples, database=None, deadline=None,
+                     suppress_health_check=list(HealthCheck))
+    outcomes = []
+    for k, prop in enumerate(model.task.properties):
+        def breaks(walk, k=k):
+            return any(broken_at(model, k, s, pre) for s, pre in visits(walker.play(walk)))
+        try:
+            found = find(_walks(max_steps), breaks, settings=rules,
+                         random=random.Random(seed * 1_000_003 + k))
+        except (NoSuchExample, Unsatisfiable):
+            found = None
+        trace = _cut(model, k, walker.play(found)) if found is not None else None
+        if prop.kind == "reachable":          # walks can miss a witness: undecided
+            outcomes.append(Outcome(prop.name, prop.kind, True if trace else None, prop.span,
+                                    trace, "" if trace else f"no state of {examples:,} walks "
+                                    "satisfies it; --exhaustive decides"))
+        else:
+            outcomes.append(Outcome(prop.name, prop.kind, trace is None, prop.span, trace))
+    return Report(outcomes, walker.states, examples * max(len(outcomes), 1), False,
+                  engine_mismatches=compare_engines(model, walker.transitions))
+
+
+def _cut(model, k: int, trace: Trace) -> Trace:
+    """The trace up to the first state that decides property k."""
+    for i, (s, pre) in enumerate(visits(trace)):
+        if broken_at(model, k, s, pre):
+            return Trace(trace.initial, trace.steps[:i])
+    return trace
+
+
+# ---------------------------------------------------------------- every state
+
+
+def exhaust(model, limit: int) -> Report:
+    """Every reachable state of a small task (its flat model), every property decided."""
+    from ipu.compiler.export import enumerate_model
+    flat = enumerate_model(model.task, limit)
+    sources = [np.asarray(src, np.int32) for src in flat.sources]
+    pairs = [(sources[i], sources[i]) for i in np.flatnonzero(flat.start > 0)]
+    k = model.kernels
+    for (a, i, j), p in zip(flat.T_index, flat.T_prob):
+        if p > 0 and k.legal(sources[i], int(a)):
+            pairs.append((sources[j], sources[i]))
+    outcomes = []
+    for n, prop in enumerate(model.task.properties):
+        hit = next(((s, pre) for s, pre in pairs if broken_at(model, n, s, pre)), None)
+        witness = None if hit is None else Trace(hit[1], [Step(-1, -1, hit[0])]) \
+            if hit[0] is not hit[1] else Trace(hit[0], [])
+        holds = hit is not None if prop.kind == "reachable" else hit is None
+        note = "" if holds or prop.kind != "reachable" else "no reachable state satisfies it"
+        outcomes.append(Outcome(prop.name, prop.kind, holds, prop.span, witness, note))
+    reachable = len({src.tobytes() for src in sources})
+    return Report(outcomes, reachable, 0, True)
+
+
+# ---------------------------------------------------------------- both engines
+
+
+def compare_engines(model, transitions, limit: int = 20) -> list[str]:
+    """Steps the compiled kernels and the reference interpreter disagree on."""
+    from ipu.compiler.interpret import Interpreter
+    interp = Interpreter(model.task)
+    out = []
+    for s, a, u in transitions:
+        mine = np.empty_like(s)
+        obs, reward, status = model.kernels.step(s, a, mine, u)
+        ref = interp.step([int(v) for v in s], a, list(u))
+        same = (list(mine[:len(ref.state)]) == list(ref.state) and int(obs) == ref.obs
+                and int(status) == ref.status and abs(float(reward) - ref.reward) <= 1e-9)
+        if not same:
+            out.append(f"{model.describe_action(a)} from {model.describe_state(s)}: kernels "
+                       f"give obs {int(obs)}, reward {float(reward)}, the interpreter "
+                       f"obs {ref.obs}, reward {ref.reward}")
+            if len(out) >= limit:
+                break
+    return out

@@ -1,0 +1,119 @@
+"""`ipu test`: properties of a task hunted with random walks shrunk by hypothesis, or
+decided over every reachable state; a wrong model fails with a short trace."""
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+from ipu.cli.main import main
+
+ROOT = Path(__file__).resolve().parents[2]
+SHIPPED = sorted(p.name for p in (ROOT / "tasks").glob("*.yaml"))
+
+COUNTER = """\
+ipu: 1
+task: counter
+types:
+  dial:
+    dynamic:
+      value: {type: int in 0..5, default: 0}
+objects:
+  d: {type: dial}
+actions:
+  up:
+    when: d.value < 5
+    do: [d.value = d.value + 1]
+  reset:
+    do: [d.value = 0]
+goal: d.value == 5
+reward: {goal: 1}
+discount: 0.9
+horizon: 8
+properties:
+  bounded: {invariant: d.value <= 5}
+  small_steps: {invariant: d.value <= pre(d.value) + 1}
+  never_four: {never: d.value == 4}
+  three_is_reachable: {reachable: d.value == 3}
+  seven_is_reachable: {reachable: d.value == 7}
+"""
+
+
+@pytest.fixture(autouse=True)
+def _here(monkeypatch, shared_cache):
+    monkeypatch.chdir(ROOT)
+    monkeypatch.setenv("IPU_CACHE_DIR", str(shared_cache))
+
+
+def run_json(capsys, *args) -> tuple[int, dict]:
+    capsys.readouterr()
+    status = main(["test", *args, "--json"])
+    return status, json.loads(capsys.readouterr().out)
+
+
+@pytest.mark.parametrize("task", SHIPPED)
+def test_every_shipped_task_has_properties_that_hold(task, capsys):
+    status, report = run_json(capsys, f"tasks/{task}", "--examples", "60")
+    assert status == 0, report
+    assert report["properties"] and report["states"] > 0
+    assert not report["model_problems"] and not report["engine_mismatches"]
+
+
+def test_each_kind_of_property_is_decided_and_a_failure_is_shrunk(tmp_path, capsys):
+    path = tmp_path / "counter.yaml"
+    path.write_text(COUNTER)
+    status, report = run_json(capsys, str(path), "--examples", "300")
+    outcome = {p["name"]: p for p in report["properties"]}
+    assert status == 1
+    assert outcome["bounded"]["holds"] and outcome["small_steps"]["holds"]
+    assert outcome["three_is_reachable"]["holds"] is True
+    assert outcome["seven_is_reachable"]["holds"] is None            # walks cannot tell
+    failed = outcome["never_four"]
+    assert failed["holds"] is False and failed["where"] == f"{path}:22:23"
+    steps = failed["trace"]["steps"]
+    assert [s["action"] for s in steps] == ["up"] * 4                # the shortest way there
+    assert steps[-1]["state"].startswith("d.value=4")
+
+
+def test_exhaustive_mode_decides_reachability_and_counts_the_states(tmp_path, capsys):
+    path = tmp_path / "counter.yaml"
+    path.write_text(COUNTER)
+    status, report = run_json(capsys, str(path), "--exhaustive")
+    outcome = {p["name"]: p["holds"] for p in report["properties"]}
+    assert status == 1 and outcome["seven_is_reachable"] is False
+    assert outcome["three_is_reachable"] is True and outcome["never_four"] is False
+    assert report["exhaustive"] and report["states"] > 6
+
+
+@pytest.mark.parametrize("task, params, states", [("tiger.yaml", [], 2),
+                                                  ("box_stacking.yaml", ["-p", "boxes=3"], 296)])
+def test_the_exhaustive_count_of_reachable_states(task, params, states, capsys):
+    status, report = run_json(capsys, f"tasks/{task}", *params, "--exhaustive")
+    assert status == 0 and report["states"] == states
+
+
+def test_box_stacking_without_its_guard_fails_on_the_foundation(tmp_path, capsys):
+    # the comment in the task warns that without `b.level >= 1` placing a stored box
+    # sweeps the whole tower into storage, the foundation included
+    text = (ROOT / "tasks/box_stacking.yaml").read_text()
+    guarded = "      - every: u in box if b.level >= 1 and u.level > b.level\n"
+    assert guarded in text
+    wrong = tmp_path / "box_stacking.yaml"
+    wrong.write_text(text.replace(guarded, "      - every: u in box if u.level > b.level\n"))
+    capsys.readouterr()
+    assert main(["test", str(wrong), "-p", "boxes=4"]) == 1
+    out = capsys.readouterr().out
+    line = next(i for i, row in enumerate(text.splitlines(), 1)
+                if row.strip().startswith("invariant: all(b.level == 0 and b.x == pre(b.x)"))
+    assert re.search(rf"FAIL foundation_stays \(invariant\) {re.escape(str(wrong))}:{line}:",
+                     out)
+    steps = int(re.search(r"counterexample, (\d+) step", out).group(1))
+    assert 1 <= steps <= 4 and "place(" in out
+
+
+def test_a_task_too_big_to_exhaust_is_refused(capsys):
+    capsys.readouterr()
+    assert main(["test", "tasks/box_stacking.yaml", "-p", "boxes=4", "--exhaustive",
+                 "--max-states", "10"]) == 2
+    assert "error:" in capsys.readouterr().err
