@@ -76,7 +76,7 @@ class Walker:
 
     def __init__(self, model, max_steps: int, keep: int = 300):
         self.model, self.max_steps, self.keep = model, max_steps, keep
-        self.states = 0
+        self.states = self.walks = 0
         self.transitions: list[tuple[np.ndarray, int, np.ndarray]] = []   # for the interpreter
         self._u_width = max(model.n_uniforms, 1)
 
@@ -85,6 +85,7 @@ class Walker:
         model, k = self.model, self.model.kernels
         s = model.sample_initial(1, init_seed)[0]
         trace = Trace(s, [])
+        self.walks += 1
         self.states += 1
         mask = np.zeros(model.n_actions, np.bool_)
         for choice, seed in moves[:self.max_steps]:
@@ -146,7 +147,7 @@ def search(model, examples: int, seed: int, max_steps: int) -> Report:
                                     "satisfies it; --exhaustive decides"))
         else:
             outcomes.append(Outcome(prop.name, prop.kind, trace is None, prop.span, trace))
-    return Report(outcomes, walker.states, examples * max(len(outcomes), 1), False,
+    return Report(outcomes, walker.states, walker.walks, False,
                   engine_mismatches=compare_engines(model, walker.transitions))
 
 
@@ -162,25 +163,68 @@ def _cut(model, k: int, trace: Trace) -> Trace:
 
 
 def exhaust(model, limit: int) -> Report:
-    """Every reachable state of a small task (its flat model), every property decided."""
+    """Every reachable state of a small task (its flat model), every property decided;
+    a counterexample is a shortest path to a state that breaks the property."""
     from ipu.compiler.export import enumerate_model
     flat = enumerate_model(model.task, limit)
-    sources = [np.asarray(src, np.int32) for src in flat.sources]
-    pairs = [(sources[i], sources[i]) for i in np.flatnonzero(flat.start > 0)]
-    k = model.kernels
-    for (a, i, j), p in zip(flat.T_index, flat.T_prob):
-        if p > 0 and k.legal(sources[i], int(a)):
-            pairs.append((sources[j], sources[i]))
+    graph = ReachableStates(model, flat)
     outcomes = []
     for n, prop in enumerate(model.task.properties):
-        hit = next(((s, pre) for s, pre in pairs if broken_at(model, n, s, pre)), None)
-        witness = None if hit is None else Trace(hit[1], [Step(-1, -1, hit[0])]) \
-            if hit[0] is not hit[1] else Trace(hit[0], [])
+        hit = next((edge for edge in graph.edges if broken_at(model, n, *graph.pair(edge))),
+                   None)
         holds = hit is not None if prop.kind == "reachable" else hit is None
+        trace = None if hit is None else graph.path_to(hit)
         note = "" if holds or prop.kind != "reachable" else "no reachable state satisfies it"
-        outcomes.append(Outcome(prop.name, prop.kind, holds, prop.span, witness, note))
-    reachable = len({src.tobytes() for src in sources})
-    return Report(outcomes, reachable, 0, True)
+        outcomes.append(Outcome(prop.name, prop.kind, holds, prop.span, trace, note))
+    return Report(outcomes, graph.count, 0, True)
+
+
+class ReachableStates:
+    """The states of a flat model as interpreter states, the legal transitions between
+    them in breadth-first order from the initial ones, and shortest paths."""
+
+    def __init__(self, model, flat):
+        self.model, self.flat = model, flat
+        self.states = [np.asarray(src, np.int32) for src in flat.sources]
+        self.count = len({s.tobytes() for s in self.states})
+        starts = [int(i) for i in np.flatnonzero(flat.start > 0)]
+        self.parent: dict[int, tuple[int, int] | None] = {i: None for i in starts}
+        by_source: dict[int, list[tuple[int, int]]] = {}
+        for (a, i, j), p in zip(flat.T_index, flat.T_prob):
+            if p > 0 and model.kernels.legal(self.states[i], int(a)):
+                by_source.setdefault(int(i), []).append((int(a), int(j)))
+        self.edges = [(None, i, i) for i in starts]        # (action, from, to)
+        frontier = starts
+        while frontier:
+            following = []
+            for i in frontier:
+                for a, j in by_source.get(i, ()):
+                    self.edges.append((a, i, j))
+                    if j not in self.parent:
+                        self.parent[j] = (i, a)
+                        following.append(j)
+            frontier = following
+
+    def pair(self, edge):
+        """(state, pre) of a transition's end."""
+        _, i, j = edge
+        return self.states[j], self.states[i]
+
+    def path_to(self, edge) -> Trace:
+        """A shortest walk from an initial state through ``edge``."""
+        action, i, j = edge
+        hops = [] if action is None else [(action, j)]
+        node = i
+        while self.parent[node] is not None:
+            before, a = self.parent[node]
+            hops.append((a, node))
+            node = before
+        hops.reverse()
+        steps = [Step(a, self._likeliest_obs(a, to), self.states[to]) for a, to in hops]
+        return Trace(self.states[node], steps)
+
+    def _likeliest_obs(self, a: int, to: int) -> int:
+        return int(np.argmax(self.flat.O[a, to]))
 
 
 # ---------------------------------------------------------------- both engines

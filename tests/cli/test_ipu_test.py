@@ -80,10 +80,12 @@ def test_exhaustive_mode_decides_reachability_and_counts_the_states(tmp_path, ca
     path = tmp_path / "counter.yaml"
     path.write_text(COUNTER)
     status, report = run_json(capsys, str(path), "--exhaustive")
-    outcome = {p["name"]: p["holds"] for p in report["properties"]}
-    assert status == 1 and outcome["seven_is_reachable"] is False
-    assert outcome["three_is_reachable"] is True and outcome["never_four"] is False
+    outcome = {p["name"]: p for p in report["properties"]}
+    assert status == 1 and outcome["seven_is_reachable"]["holds"] is False
+    assert outcome["three_is_reachable"]["holds"] is True
     assert report["exhaustive"] and report["states"] > 6
+    shortest = outcome["never_four"]["trace"]["steps"]                 # breadth first
+    assert [s["action"] for s in shortest] == ["up"] * 4
 
 
 @pytest.mark.parametrize("task, params, states", [("tiger.yaml", [], 2),
