@@ -117,7 +117,8 @@ def visits(trace: Trace):
         pre = step.state
 
 
-def _walks(max_steps: int):
+def walks(max_steps: int):
+    """Strategy: walks (initial seed, [(choice, outcome seed)]) of at most max_steps moves."""
     from hypothesis import strategies as st
     moves = st.lists(st.tuples(st.integers(0, MAX_CHOICE), st.integers(0, MAX_SEED)),
                      max_size=max_steps)
@@ -136,7 +137,7 @@ def search(model, examples: int, seed: int, max_steps: int) -> Report:
         def breaks(walk, k=k):
             return any(broken_at(model, k, s, pre) for s, pre in visits(walker.play(walk)))
         try:
-            found = find(_walks(max_steps), breaks, settings=rules,
+            found = find(walks(max_steps), breaks, settings=rules,
                          random=random.Random(seed * 1_000_003 + k))
         except (NoSuchExample, Unsatisfiable):
             found = None
