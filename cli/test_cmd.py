@@ -23,8 +23,12 @@ def add_test(sub) -> None:
                        epilog="example: ipu test tasks/box_stacking.yaml -p boxes=4 "
                        "--examples 500")
     add_task_options(p)
+    p.add_argument("--walks", type=count(0, 100_000_000), default=20_000, metavar="N",
+                   help="compiled random walks first, to explore many states fast "
+                   "(default 20000)")
     p.add_argument("--examples", type=count(1, 1_000_000), default=200, metavar="N",
-                   help="walks tried per property (default 200)")
+                   help="then walks per property driven by hypothesis, which shrinks a "
+                   "counterexample (default 200)")
     p.add_argument("--max-steps", type=count(1, 10_000), default=None, metavar="N",
                    help="actions per walk (default: the task's horizon, at most 30)")
     p.add_argument("--seed", type=seed, default=0, help="random seed (default 0)")
@@ -52,7 +56,7 @@ def run_test(args) -> int:
                              "make the task smaller")
     else:
         steps = args.max_steps or min(model.horizon or 30, 30)
-        report = search(model, args.examples, args.seed, steps)
+        report = search(model, args.examples, args.seed, steps, fast=args.walks)
     report.model_problems = check_model(model, seed=args.seed)
     elapsed = time.perf_counter() - started
     if args.json:

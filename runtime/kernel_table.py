@@ -87,6 +87,16 @@ def obs_likelihood(kernels, s, a, s_next, o):
     return _as_obs_likelihood(kernels[6], kernels[7])(s, a, s_next, o)
 
 
+PROPERTY_SIGNATURE = types.boolean(_state, _state, types.int64)
+_as_property = _function_maker(PROPERTY_SIGNATURE)
+
+
+@njit(cache=True)
+def property_value(table, s, pre, k):
+    """The task's property_value kernel through a table from ``property_table``."""
+    return _as_property(table[0], table[1])(s, pre, k)
+
+
 class KernelSignatureError(TypeError):
     """A task's kernel compiled to a signature the passes cannot call."""
 
@@ -94,9 +104,18 @@ class KernelSignatureError(TypeError):
 def kernel_table(kernels) -> np.ndarray:
     """The int64 address table of a compiled kernels module (each kernel compiled for
     the passes' signature on first use, and cached with the task)."""
+    return _table(kernels, SIGNATURES)
+
+
+def property_table(kernels) -> np.ndarray:
+    """The address table of the task's property_value kernel (for `ipu test`)."""
+    return _table(kernels, {"property_value": PROPERTY_SIGNATURE})
+
+
+def _table(kernels, signatures: dict) -> np.ndarray:
     table = []
-    for name in NAMES:
-        dispatcher, expected = getattr(kernels, name), SIGNATURES[name]
+    for name, expected in signatures.items():
+        dispatcher = getattr(kernels, name)
         try:
             # compiles for `expected` if needed; refuses an existing compilation whose
             # return value is represented otherwise (a literal True is a boolean)

@@ -125,10 +125,75 @@ def walks(max_steps: int):
     return st.tuples(st.integers(0, MAX_SEED), moves)
 
 
-def search(model, examples: int, seed: int, max_steps: int) -> Report:
-    """Random walks, hypothesis-driven, against every property of the model."""
+FAST_CHUNK = 100_000                  # compiled walks per batch of initial states
+
+
+@dataclass
+class FastWalks:
+    """What the compiled walks found: per property the trace of the first walk that
+    decided it (or None), and the states they visited."""
+
+    traces: list
+    states: int
+    walks: int
+
+
+def explore(model, walks: int, seed: int, max_steps: int) -> FastWalks:
+    """``walks`` compiled random walks (runtime/fast_walks.py) against every property."""
+    from . import fast_walks
+    from .kernel_table import kernel_table, property_table
+    table, props = kernel_table(model.kernels), property_table(model.kernels)
+    kinds = np.array([("invariant", "never", "reachable").index(p.kind)
+                      for p in model.task.properties], np.int64)
+    traces, states = [None] * len(kinds), 0
+    for chunk, begin in enumerate(range(0, walks, FAST_CHUNK)):
+        S0 = model.sample_initial(min(FAST_CHUNK, walks - begin), seed * 7919 + chunk)
+        stream = seed * 1_000_003 + chunk
+        first, visited, fault = fast_walks.random_walks(
+            table, props, S0, model.n_actions, kinds, max_steps, stream, model.n_uniforms)
+        states += int(visited)
+        if fault >= 0:
+            _raise_fault(model, table, S0[fault], max_steps, stream, int(fault))
+        for k, w in enumerate(first):
+            if w >= 0 and traces[k] is None:
+                actions, observations, after = fast_walks.replay(
+                    table, S0[w], model.n_actions, max_steps, stream, int(w),
+                    model.n_uniforms)
+                trace = Trace(S0[w].copy(), [Step(int(a), int(o), st.copy()) for a, o, st
+                                             in zip(actions, observations, after)])
+                traces[k] = _cut(model, k, trace)
+        if all(t is not None for t in traces):
+            break
+    return FastWalks(traces, states, walks)
+
+
+def _raise_fault(model, table, start, max_steps, stream, w) -> None:
+    """Walk w met a model fault: walk it again up to there and raise it."""
+    from . import fast_walks
+    actions, _, after = fast_walks.replay(table, start, model.n_actions, max_steps, stream,
+                                          w, model.n_uniforms)
+    s = after[-1] if len(after) else start
+    mask = np.zeros(model.n_actions, np.bool_)
+    code = model.kernels.legal_all(s, mask)
+    if code < 0:
+        raise model.fault_error(code)
+    from .rng import uniform
+    k = len(actions)
+    for a in np.flatnonzero(mask):
+        u = np.array([uniform(stream, w, k, j) for j in range(max(model.n_uniforms, 1))])
+        _, _, status = model.kernels.step(s, int(a), np.empty_like(s), u)
+        if status < 0:
+            raise model.fault_error(status)
+
+
+def search(model, examples: int, seed: int, max_steps: int, fast: int = 0) -> Report:
+    """``fast`` compiled random walks first, then random walks driven by hypothesis
+    (which shrinks a counterexample) against every property of the model; a property
+    only the compiled walks decided keeps their (unshrunk) trace."""
     from hypothesis import HealthCheck, find, settings
     from hypothesis.errors import NoSuchExample, Unsatisfiable
+    quick = explore(model, fast, seed, max_steps) if fast and model.task.properties else \
+        FastWalks([None] * len(model.task.properties), 0, 0)
     walker = Walker(model, max_steps)
     rules = settings(max_examples=examples, database=None, deadline=None,
                      suppress_health_check=list(HealthCheck))
@@ -141,14 +206,15 @@ def search(model, examples: int, seed: int, max_steps: int) -> Report:
                          random=random.Random(seed * 1_000_003 + k))
         except (NoSuchExample, Unsatisfiable):
             found = None
-        trace = _cut(model, k, walker.play(found)) if found is not None else None
+        trace = _cut(model, k, walker.play(found)) if found is not None else quick.traces[k]
         if prop.kind == "reachable":          # walks can miss a witness: undecided
+            note = "" if trace else (f"no state of {examples + fast:,} walks satisfies it; "
+                                     "--exhaustive decides")
             outcomes.append(Outcome(prop.name, prop.kind, True if trace else None, prop.span,
-                                    trace, "" if trace else f"no state of {examples:,} walks "
-                                    "satisfies it; --exhaustive decides"))
+                                    trace, note))
         else:
             outcomes.append(Outcome(prop.name, prop.kind, trace is None, prop.span, trace))
-    return Report(outcomes, walker.states, walker.walks, False,
+    return Report(outcomes, walker.states + quick.states, walker.walks + quick.walks, False,
                   engine_mismatches=compare_engines(model, walker.transitions))
 
 

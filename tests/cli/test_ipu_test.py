@@ -119,3 +119,22 @@ def test_a_task_too_big_to_exhaust_is_refused(capsys):
     assert main(["test", "tasks/box_stacking.yaml", "-p", "boxes=4", "--exhaustive",
                  "--max-states", "10"]) == 2
     assert "error:" in capsys.readouterr().err
+
+
+def test_a_counterexample_only_the_compiled_walks_met_is_a_real_walk(tmp_path, capsys):
+    import ipu.testing as it
+    path = tmp_path / "counter.yaml"
+    path.write_text(COUNTER)
+    status, report = run_json(capsys, str(path), "--examples", "1", "--walks", "5000")
+    failed = {p["name"]: p for p in report["properties"]}["never_four"]
+    assert status == 1 and failed["holds"] is False
+    steps = failed["trace"]["steps"]
+    assert steps[-1]["state"].startswith("d.value=4")
+    model = it.load(str(path))
+    state = model.sample_initial(1, 0)[0]
+    for s in steps:                                   # the walk replays in the model
+        action = model.action_names.index(s["action"])
+        assert model.legal_mask(state)[action]
+        state, _, _, _ = it.step(model, state, action)
+        assert it.describe(model, state) == s["state"]
+    assert report["states"] > 5000
