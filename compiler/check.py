@@ -82,7 +82,8 @@ def check_task(spec, options: CheckOptions | None = None) -> ir.TaskIR:
         ground_actions=grounded, settle_rounds=rounds, settle=settle, observe=default_obs,
         goal=goal, risk=risk, reward_goal=rewards[0], reward_risk=rewards[1],
         reward_step=rewards[2], discount=discount, horizon=horizon, questions=questions,
-        constraints=constraints, world=world, properties=properties)
+        constraints=constraints, world=world, properties=properties,
+        imported=tuple(getattr(spec, "_imported", ())))
     _summarize(task, sym, spec)
     task.warnings = diag.warnings + _warnings(task, spec)
     return task

@@ -416,6 +416,7 @@ class TaskIR:
     constraints: list[Constraint]
     world: WorldBinding | None = None
     properties: list[PropertyCheck] = field(default_factory=list)
+    imported: tuple = ()                         # (path, text) of the files imported
     warnings: list = field(default_factory=list)
     stats: dict = field(default_factory=dict)
 

@@ -87,6 +87,7 @@ def hash_of(task: ir.TaskIR, spec_text: str | None, params: dict | None = None,
     not given; without the task text, the whole IR stands in for it."""
     params = params if params is not None else {k: p.value for k, p in task.params.items()}
     extra = {"constraints": task.constraints,
+             "imported": [text for _, text in task.imported],
              "ir": canonical(task) if spec_text is None else None}
     return task_hash(spec_text or "", params, prefs_text, canonical(extra))
 

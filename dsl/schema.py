@@ -535,6 +535,15 @@ Constraint = _tagged(
 )
 
 
+class ImportSpec(Spec):
+    """``{from: FILE, take: [NAMES]}``: enums, types and derived values of another task
+    or library file (``ipu-lib: 1``), the path relative to this file; all of them when
+    ``take`` is absent."""
+
+    from_: Str = Field(alias="from")
+    take: list[Str] | None = None
+
+
 PROPERTY_KINDS = ("invariant", "never", "reachable")
 
 
@@ -668,6 +677,9 @@ class TaskSpec(Spec):
     requires: list[Requirement] = []
     properties: dict[Name, PropertyCheck] = {}
     """Named properties of the model, checked by `ipu test`."""
+    imports: list[ImportSpec] = []
+    """Enums, types and derived values taken from other files (merged in on loading)."""
+    _imported: tuple = PrivateAttr(default=())       # (path, text) of every file imported
     plugins: dict[Name, Str] = {}
     world: WorldSpec | None = None
     """How the task maps to a physical world (bodies, arm motions, read-back)."""
@@ -709,8 +721,14 @@ for _model in (IfEffect, EveryEffect, Branch, OneOfEffect):
 
 
 def load_task_text(text: str, filename: str = "<task>") -> TaskSpec:
-    """Validate task-file text; raises ``DslError`` (or ``TaskErrors``)."""
-    return _validate(TaskSpec, load_yaml(text, filename), "task file")
+    """Validate task-file text, its imports merged in (paths relative to ``filename``);
+    raises ``DslError`` (or ``TaskErrors``)."""
+    from .imports import resolve_imports
+    data = load_yaml(text, filename)
+    imported = resolve_imports(data, filename, _read)
+    spec = _validate(TaskSpec, data, "task file")
+    spec._imported = tuple(imported)
+    return spec
 
 
 def load_task_file(path: str | Path) -> TaskSpec:

@@ -64,9 +64,11 @@ requires:
   - check: 0 <= answer_reliability <= 1 and 0 <= answer_availability <= 1
     message: answer_reliability and answer_availability are probabilities
 
+imports:
+  - {from: lib/colors.yaml, take: [color]}
+
 enums:
   size: [short, tall]
-  color: [red, blue]
 
 derived:
   "used(s: shelf)": count(b for b in book if b.on == s.level)

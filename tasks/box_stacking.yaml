@@ -148,8 +148,8 @@ requires:
   - check: coin_mass > 0 and shell_mass >= 0
     message: a coin weighs something, and a shell cannot weigh less than nothing
 
-enums:
-  color: [yellow, blue, red, green]
+imports:
+  - {from: lib/colors.yaml, take: [color]}
 
 derived:
   # The tower has exactly one box on each level 0..top; the foundation keeps top >= 0.
