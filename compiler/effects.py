@@ -37,9 +37,15 @@ class EffectTyper:
                              for br in item.one_of)
             check_probabilities([p for p, _ in branches], "'one of'", span)
             return ir.OneOf(span, branches)
+        # if / elif ... / else is an if whose else holds the next if
+        other = self.block(getattr(item, "else_", None), ctx, span)
+        for branch in reversed(getattr(item, "elif_", None) or []):
+            where = getattr(branch, "span", span)
+            cond = self.typer.boolean(text.expression(branch.if_, where), ctx,
+                                      "the condition of 'elif'")
+            other = (ir.If(where, cond, self.block(branch.then, ctx, where), other),)
         cond = self.typer.boolean(text.expression(item.if_, span), ctx, "the condition of 'if'")
-        return ir.If(span, cond, self.block(item.then, ctx, span),
-                     self.block(getattr(item, "else_", None), ctx, span))
+        return ir.If(span, cond, self.block(item.then, ctx, span), other)
 
     def _prob(self, value, ctx, span):
         return self.typer.expr(text.expression(value, span), ctx, FLOAT, "a probability")

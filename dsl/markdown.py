@@ -197,6 +197,9 @@ def _effects(effects, indent: str) -> list[str]:
         if isinstance(effect, IfEffect):
             lines.append(f"{indent}- if {_code(effect.if_)}:")
             lines += _effects(effect.then, indent + "  ")
+            for branch in effect.elif_:
+                lines.append(f"{indent}- else if {_code(branch.if_)}:")
+                lines += _effects(branch.then, indent + "  ")
             if effect.else_:
                 lines.append(f"{indent}- otherwise:")
                 lines += _effects(effect.else_, indent + "  ")

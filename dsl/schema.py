@@ -303,7 +303,7 @@ class ObjectSpec(Spec):
 # --- actions and their effects ------------------------------------------------------
 
 Statement = Str
-_EFFECT_KEYS = ("if", "then", "else", "every", "do", "one of", "p")
+_EFFECT_KEYS = ("if", "then", "elif", "else", "every", "do", "one of", "p")
 
 
 def _join_pair(value):
@@ -336,11 +336,20 @@ def _effect_kind(value) -> str | None:
     return None
 
 
-class IfEffect(Spec):
-    """``{if: c, then: [...], else: [...]}``."""
+class ElifBranch(Spec):
+    """One ``{if: c, then: [...]}`` of an ``elif:`` list."""
 
     if_: Cond = Field(alias="if")
     then: Effects
+
+
+class IfEffect(Spec):
+    """``{if: c, then: [...], elif: [{if: c2, then: [...]}, ...], else: [...]}``: the
+    first branch whose condition holds runs."""
+
+    if_: Cond = Field(alias="if")
+    then: Effects
+    elif_: list[ElifBranch] = Field([], alias="elif")
     else_: Effects | None = Field(None, alias="else")
 
 
