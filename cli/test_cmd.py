@@ -76,9 +76,11 @@ def report_lines(model, report, path: str, elapsed: float) -> list[str]:
     lines = [f"{path}: {n} propert{'y' if n == 1 else 'ies'}; {how} ({elapsed:.1f} s)"]
     if not n:
         lines.append("  (the task declares no properties: add a properties: section)")
+    after = {p.name: p.action for p in model.task.properties if p.kind == "after"}
     for o in report.outcomes:
         mark = {True: "ok  ", False: "FAIL", None: "?   "}[o.holds]
-        lines.append(f"  {mark} {o.name} ({o.kind}) {_where(o.span)}")
+        kind = f"after {after[o.name]}" if o.name in after else o.kind
+        lines.append(f"  {mark} {o.name} ({kind}) {_where(o.span)}")
         if o.holds is not True:
             if o.note:
                 lines.append(f"       {o.note}")

@@ -72,7 +72,7 @@ def check_task(spec, options: CheckOptions | None = None) -> ir.TaskIR:
     default_obs = _default_observe(spec, typer, diag)
     goal, risk, rewards = _outcomes(spec, typer, diag)
     constraints = _constraints(spec, options.prefs, typer, diag)
-    properties = _properties(spec, typer, diag)
+    properties = _properties(spec, typer, actions, diag)
     world = declare_world(spec, typer, actions, diag)
     diag.raise_if_any()
     grounded = ground_actions(actions, sym, options.max_actions)
@@ -223,19 +223,29 @@ def _outcomes(spec, typer: Typer, diag):
     return goal, tuple(risks), rewards
 
 
-def _properties(spec, typer: Typer, diag) -> list[ir.PropertyCheck]:
+def _properties(spec, typer: Typer, actions: dict, diag) -> list[ir.PropertyCheck]:
     out = []
     for name, prop in spec.properties.items():
-        raw = prop.formula
+        raw, ctx, action = prop.formula, Ctx(f"property '{name}'", pre=True), None
         try:
-            expr = typer.boolean(text.expression(raw, spec.span),
-                                 Ctx(f"property '{name}'", pre=True))
+            if prop.kind == "after":
+                action = _property_action(prop.after, actions)
+                ctx = replace(ctx, vars={var.name: var for var, _ in action.params})
+            expr = typer.boolean(text.expression(raw, spec.span), ctx)
         except TaskError as err:
             diag.error(err)
             continue
         out.append(ir.PropertyCheck(str(name), prop.kind, expr, str(prop.doc or ""),
-                                    text.span_of(raw, spec.span)))
+                                    text.span_of(raw, spec.span),
+                                    action.name if action else None))
     return out
+
+
+def _property_action(name, actions: dict):
+    if str(name) not in actions:
+        raise CheckError(f"after: names no action '{name}'", text.span_of(name),
+                         "actions: " + ", ".join(actions))
+    return actions[str(name)]
 
 
 def _rewards(spec, typer, diag):

@@ -938,7 +938,7 @@ class Codegen:
         steps = [self.step_function(i, s, rule_names) for i, s in enumerate(schemas)]
         kernels = [self.k_legal(schemas), self.k_step(steps), self.k_likelihood(schemas),
                    self.k_constraint(), self.k_predicate("goal"), self.k_predicate("risk"),
-                   self.k_properties(), K_SAMPLE, K_BATCH]
+                   self.k_properties(), self.k_after(schemas), K_SAMPLE, K_BATCH]
         return Generated(self.assemble(kernels), self.faults, self.n_uniforms(schemas))
 
     def k_legal(self, schemas) -> str:
@@ -1007,12 +1007,32 @@ class Codegen:
     def k_properties(self) -> str:
         body, faults = ["t = np.int64(s[T])", "pt = np.int64(pre[T])"], False
         for k, prop in enumerate(self.task.properties):
+            if prop.kind == "after":
+                continue                          # after_value evaluates those
             faults = faults or self.can_fault(prop.expr)
             body += [f"# {self.where(prop.span, 'property ' + prop.name)} ({prop.kind})",
                      f"if k == {k}:", f"    return {self.x(prop.expr, Scope())}"]
         body.append("return False")
         return self._fault_kernel("property_value", ["s", "pre", "k"], body, faults, "s",
                                   K_PROPERTY_DOC, "False")
+
+    def k_after(self, schemas) -> str:
+        body = ["t = np.int64(s[T])", "pt = np.int64(pre[T])", "sid = SCHEMA[a]"]
+        faults = False
+        sid_of = {schema.name: sid for sid, schema in enumerate(schemas)}
+        for k, prop in enumerate(self.task.properties):
+            if prop.kind != "after":
+                continue
+            schema = self.task.actions[prop.action]
+            faults = faults or self.can_fault(prop.expr)
+            test = self.x(prop.expr, self.params_scope(schema))
+            body += [f"# {self.where(prop.span, 'property ' + prop.name)} (after "
+                     f"{prop.action})", f"if k == {k}:",
+                     f"    if sid != {sid_of[prop.action]}:", "        return True"]
+            body += indent(self.bind_args(schema) + [f"return {test}"])
+        body.append("return True")
+        return self._fault_kernel("after_value", ["pre", "a", "s", "k"], body, faults, "s",
+                                  K_AFTER_DOC, "False")
 
     def _predicate_kernel(self, name, params, body, faults, doc) -> str:
         return self._fault_kernel(name, params, body, faults, "s", doc, "False")
@@ -1237,6 +1257,11 @@ _FUNC_FAULTS = {
 K_PROPERTY_DOC = """property_value(s, pre, k): the value of the formula of property k (in
 the order of the file) in state s, pre() reading pre, the state before the last action
 (s itself in an initial state); False when it faults."""
+
+
+K_AFTER_DOC = """after_value(pre, a, s, k): whether the step pre --a--> s keeps property k,
+an `after` property of one action (its parameters bound to a's arguments); True for
+steps of other actions, False when it faults."""
 
 
 def _kernel(name, params, body, doc) -> str:

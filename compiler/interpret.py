@@ -155,6 +155,14 @@ class Interpreter:
         """The value of property k's formula in s, pre() reading pre."""
         return bool(evaluate(self.task.properties[k].expr, self.env(s, pre)))
 
+    def after_value(self, pre, a: int, s, k: int) -> bool:
+        """Whether the step pre --a--> s keeps `after` property k (True for steps of
+        other actions)."""
+        prop, action = self.task.properties[k], self.task.ground_actions[a]
+        if action.schema != prop.action:
+            return True
+        return bool(evaluate(prop.expr, self.bind_args(self.env(s, pre), action)))
+
     def step(self, s, a: int, u) -> StepResult:
         action = self.task.ground_actions[a]
         schema = self.task.actions[action.schema]

@@ -333,13 +333,15 @@ class Constraint:
 @dataclass(frozen=True)
 class PropertyCheck:
     """A property of the model for `ipu test`: ``expr`` must hold in every reachable
-    state (invariant), in none (never), or in some (reachable)."""
+    state (invariant), in none (never), in some (reachable), or after every step of
+    ``action`` with its parameters bound (after)."""
 
     name: str
-    kind: str                          # invariant | never | reachable
+    kind: str                          # invariant | never | reachable | after
     expr: Expr
     doc: str
     span: Span | None
+    action: str | None = None          # after: the action schema whose steps it follows
 
 
 @dataclass(frozen=True)

@@ -31,6 +31,7 @@ def task_markdown(spec: TaskSpec, source: str) -> str:
     parts += _ends(spec)
     parts += _constraints(spec)
     parts += _requirements(spec)
+    parts += _properties_checked(spec)
     return "\n\n".join(p for p in parts if p) + "\n"
 
 
@@ -292,6 +293,18 @@ def _constraints(spec: TaskSpec) -> list[str]:
             chosen = f"`{c.type}`" + (f" with {where}" if where else "")
             lines.append(f"- {name}for {c.for_} {chosen}: {_code(c.require)} ({c.scope})")
     return ["## Constraints", "\n".join(lines)]
+
+
+def _properties_checked(spec: TaskSpec) -> list[str]:
+    if not spec.properties:
+        return []
+    said = {"invariant": "always", "never": "never", "reachable": "can become true"}
+    rows = []
+    for name, prop in spec.properties.items():
+        when = f"after every `{prop.after}`" if prop.kind == "after" else said[prop.kind]
+        rows.append([f"`{name}`", when, _code(prop.formula), _prose(prop.doc)])
+    return ["## Properties", "What the model must satisfy; `ipu test` looks for a "
+            "counterexample.", _table(["property", "holds", "formula", "meaning"], rows)]
 
 
 def _requirements(spec: TaskSpec) -> list[str]:

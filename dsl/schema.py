@@ -559,31 +559,39 @@ PROPERTY_KINDS = ("invariant", "never", "reachable")
 class PropertyCheck(Spec):
     """A property the model must have; ``ipu test`` hunts for a counterexample. Exactly
     one of ``invariant`` (holds in every reachable state), ``never`` (no reachable state
-    satisfies it) and ``reachable`` (some reachable state satisfies it). In a property,
-    ``pre(x)`` is x before the last action (x itself in an initial state)."""
+    satisfies it), ``reachable`` (some reachable state satisfies it), or ``after: ACTION``
+    with ``holds`` (a postcondition of every step of that action, its parameters bound).
+    In a property, ``pre(x)`` is x before the last action (x itself in an initial
+    state)."""
 
     doc: Str | None = None
     invariant: Cond | None = None
     never: Cond | None = None
     reachable: Cond | None = None
+    after: Name | None = None
+    holds: Cond | None = None
 
     @model_validator(mode="after")
     def _one_kind(self):
-        given = [k for k in PROPERTY_KINDS if getattr(self, k) is not None]
+        if (self.after is None) != (self.holds is None):
+            raise problem("after: ACTION and holds: go together",
+                          hint="e.g. {after: place, holds: b.x == x}",
+                          key="holds" if self.after is None else "after")
+        given = [k for k in (*PROPERTY_KINDS, "after") if getattr(self, k) is not None]
         if len(given) != 1:
-            raise problem("a property says exactly one of invariant, never or reachable"
-                          + (f", not {' and '.join(given)}" if given else ""),
+            raise problem("a property says exactly one of invariant, never, reachable or "
+                          "after" + (f", not {' and '.join(given)}" if given else ""),
                           hint="e.g. {invariant: all(b.level >= -1 for b in box)}",
                           key=given[1] if len(given) > 1 else None)
         return self
 
     @property
     def kind(self) -> str:
-        return next(k for k in PROPERTY_KINDS if getattr(self, k) is not None)
+        return next(k for k in (*PROPERTY_KINDS, "after") if getattr(self, k) is not None)
 
     @property
     def formula(self):
-        return getattr(self, self.kind)
+        return self.holds if self.kind == "after" else getattr(self, self.kind)
 
 
 class Requirement(Spec):

@@ -14,17 +14,26 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ipu.runtime.kernel_table import legal, property_value, step
+from ipu.runtime.kernel_table import after_value, legal, property_value, step
 from ipu.runtime.rng import uniform
 
-INVARIANT, NEVER, REACHABLE = 0, 1, 2
+KINDS = ("invariant", "never", "reachable", "after")
+INVARIANT, NEVER, REACHABLE, AFTER = 0, 1, 2, 3
 ACTION_DRAW = 1_000_003               # the draw index that picks a walk's action
 
 
 @njit(cache=True)
-def _decide(props, s, pre, kinds, first, w):
+def _decide(props, s, pre, a, kinds, first, w):
+    """Record walk w for the properties the state s (from pre by action a; -1 for an
+    initial state) decides first."""
     for k in range(kinds.shape[0]):
-        if first[k] < 0 and property_value(props, s, pre, k) != (kinds[k] == INVARIANT):
+        if first[k] >= 0:
+            continue
+        if kinds[k] == AFTER:
+            broken = a >= 0 and not after_value(props, pre, a, s, k)
+        else:
+            broken = property_value(props, s, pre, k) != (kinds[k] == INVARIANT)
+        if broken:
             first[k] = w
 
 
@@ -55,7 +64,7 @@ def random_walks(kernels, props, S0, n_actions, kinds, max_steps, seed, n_u):
         s[:] = S0[w]
         pre[:] = s
         visited += 1
-        _decide(props, s, pre, kinds, first, w)
+        _decide(props, s, pre, -1, kinds, first, w)
         for k in range(max_steps):
             a = _pick(kernels, s, options, seed, w, k)
             if a < 0:
@@ -68,7 +77,7 @@ def random_walks(kernels, props, S0, n_actions, kinds, max_steps, seed, n_u):
             pre[:] = s
             s[:] = out
             visited += 1
-            _decide(props, s, pre, kinds, first, w)
+            _decide(props, s, pre, a, kinds, first, w)
             if status != 0:
                 break
     return first, visited, -1

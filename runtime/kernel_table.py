@@ -87,14 +87,22 @@ def obs_likelihood(kernels, s, a, s_next, o):
     return _as_obs_likelihood(kernels[6], kernels[7])(s, a, s_next, o)
 
 
-PROPERTY_SIGNATURE = types.boolean(_state, _state, types.int64)
-_as_property = _function_maker(PROPERTY_SIGNATURE)
+PROPERTY_SIGNATURES = {"property_value": types.boolean(_state, _state, types.int64),
+                       "after_value": types.boolean(_state, types.int64, _state, types.int64)}
+_as_property = _function_maker(PROPERTY_SIGNATURES["property_value"])
+_as_after = _function_maker(PROPERTY_SIGNATURES["after_value"])
 
 
 @njit(cache=True)
 def property_value(table, s, pre, k):
     """The task's property_value kernel through a table from ``property_table``."""
     return _as_property(table[0], table[1])(s, pre, k)
+
+
+@njit(cache=True)
+def after_value(table, pre, a, s, k):
+    """The task's after_value kernel through a table from ``property_table``."""
+    return _as_after(table[2], table[3])(pre, a, s, k)
 
 
 class KernelSignatureError(TypeError):
@@ -108,8 +116,8 @@ def kernel_table(kernels) -> np.ndarray:
 
 
 def property_table(kernels) -> np.ndarray:
-    """The address table of the task's property_value kernel (for `ipu test`)."""
-    return _table(kernels, {"property_value": PROPERTY_SIGNATURE})
+    """The address table of the task's property kernels (for `ipu test`)."""
+    return _table(kernels, PROPERTY_SIGNATURES)
 
 
 def _table(kernels, signatures: dict) -> np.ndarray:

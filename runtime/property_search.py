@@ -62,10 +62,13 @@ class Report:
                 and not self.engine_mismatches)
 
 
-def broken_at(model, k: int, s, pre) -> bool:
-    """Whether state s (after pre) breaks property k, or for a reachable one, meets it."""
-    value = bool(model.kernels.property_value(s, pre, k))
-    return value != (model.task.properties[k].kind == "invariant")
+def broken_at(model, k: int, s, pre, a: int = -1) -> bool:
+    """Whether state s, reached from pre by action a (-1: s is an initial state), breaks
+    property k, or for a reachable one, meets it."""
+    kind = model.task.properties[k].kind
+    if kind == "after":
+        return a >= 0 and not model.kernels.after_value(pre, a, s, k)
+    return bool(model.kernels.property_value(s, pre, k)) != (kind == "invariant")
 
 
 # ---------------------------------------------------------------- walks
@@ -109,11 +112,12 @@ class Walker:
 
 
 def visits(trace: Trace):
-    """(state, pre) of every state of a trace, the initial one first."""
-    yield trace.initial, trace.initial
+    """(state, pre, action) of every state of a trace, the initial one first (action
+    -1)."""
+    yield trace.initial, trace.initial, -1
     pre = trace.initial
     for step in trace.steps:
-        yield step.state, pre
+        yield step.state, pre, step.action
         pre = step.state
 
 
@@ -143,8 +147,8 @@ def explore(model, walks: int, seed: int, max_steps: int) -> FastWalks:
     from . import fast_walks
     from .kernel_table import kernel_table, property_table
     table, props = kernel_table(model.kernels), property_table(model.kernels)
-    kinds = np.array([("invariant", "never", "reachable").index(p.kind)
-                      for p in model.task.properties], np.int64)
+    kinds = np.array([fast_walks.KINDS.index(p.kind) for p in model.task.properties],
+                     np.int64)
     traces, states = [None] * len(kinds), 0
     for chunk, begin in enumerate(range(0, walks, FAST_CHUNK)):
         S0 = model.sample_initial(min(FAST_CHUNK, walks - begin), seed * 7919 + chunk)
@@ -200,7 +204,7 @@ def search(model, examples: int, seed: int, max_steps: int, fast: int = 0) -> Re
     outcomes = []
     for k, prop in enumerate(model.task.properties):
         def breaks(walk, k=k):
-            return any(broken_at(model, k, s, pre) for s, pre in visits(walker.play(walk)))
+            return any(broken_at(model, k, *visit) for visit in visits(walker.play(walk)))
         try:
             found = find(walks(max_steps), breaks, settings=rules,
                          random=random.Random(seed * 1_000_003 + k))
@@ -220,8 +224,8 @@ def search(model, examples: int, seed: int, max_steps: int, fast: int = 0) -> Re
 
 def _cut(model, k: int, trace: Trace) -> Trace:
     """The trace up to the first state that decides property k."""
-    for i, (s, pre) in enumerate(visits(trace)):
-        if broken_at(model, k, s, pre):
+    for i, visit in enumerate(visits(trace)):
+        if broken_at(model, k, *visit):
             return Trace(trace.initial, trace.steps[:i])
     return trace
 
@@ -237,7 +241,7 @@ def exhaust(model, limit: int) -> Report:
     graph = ReachableStates(model, flat)
     outcomes = []
     for n, prop in enumerate(model.task.properties):
-        hit = next((edge for edge in graph.edges if broken_at(model, n, *graph.pair(edge))),
+        hit = next((edge for edge in graph.edges if broken_at(model, n, *graph.visit(edge))),
                    None)
         holds = hit is not None if prop.kind == "reachable" else hit is None
         trace = None if hit is None else graph.path_to(hit)
@@ -272,10 +276,10 @@ class ReachableStates:
                         following.append(j)
             frontier = following
 
-    def pair(self, edge):
-        """(state, pre) of a transition's end."""
-        _, i, j = edge
-        return self.states[j], self.states[i]
+    def visit(self, edge):
+        """(state, pre, action) of a transition's end (action -1 for an initial state)."""
+        a, i, j = edge
+        return self.states[j], self.states[i], -1 if a is None else a
 
     def path_to(self, edge) -> Trace:
         """A shortest walk from an initial state through ``edge``."""

@@ -394,6 +394,14 @@ properties:
   a_tower_can_be_built:
     doc: Some way of acting finishes the tower.
     reachable: all(b.level >= 0 for b in box)
+  placed_where_asked:
+    doc: After place(b, x), box b is at x, on the tower or fallen into storage (x = 0).
+    after: place
+    holds: b.x == x and b.level >= 1 or b.level == -1 and b.x == 0
+  stored_means_stored:
+    doc: After store(b), box b is in storage, and so is every box that stood above it.
+    after: store
+    holds: b.level == -1 and all(u.level == -1 for u in box if pre(u.level) > pre(b.level))
 
 world:
   doc: >

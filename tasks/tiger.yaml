@@ -79,8 +79,11 @@ horizon: horizon
 # Checked by `ipu test tasks/tiger.yaml` (pre(x): x before the last action).
 properties:
   listening_keeps_the_tiger:
-    doc: The tiger moves only when a door is opened, and then to a random door; between
-      two steps it is behind one door, and the clock never passes a horizon that is set.
+    doc: Listening never moves the tiger; only opening a door does.
+    after: listen
+    holds: tiger.door == pre(tiger.door)
+  time_stays_within_the_horizon:
+    doc: The clock never passes the horizon, when one is set.
     never: horizon > 0 and t > horizon
   the_tiger_can_be_behind_either_door:
     doc: Both doors are possible (the prior is not degenerate).

@@ -49,3 +49,20 @@ def bridge_with():
     yield start
     for bridge in started:
         bridge.stop()
+
+
+@pytest.fixture
+def task_copy(tmp_path):
+    """task_copy(text, name) -> the path of a changed copy of a shipped task, written in
+    the test's folder with the shipped tasks/lib/ beside it (shipped tasks import from
+    it with paths relative to themselves)."""
+    import shutil
+    root = Path(__file__).resolve().parents[1]
+
+    def write(text: str, name: str) -> Path:
+        if not (tmp_path / "lib").exists():
+            shutil.copytree(root / "tasks" / "lib", tmp_path / "lib")
+        path = tmp_path / name
+        path.write_text(text)
+        return path
+    return write

@@ -37,6 +37,8 @@ properties:
   never_four: {never: d.value == 4}
   three_is_reachable: {reachable: d.value == 3}
   seven_is_reachable: {reachable: d.value == 7}
+  up_adds_one: {after: up, holds: d.value == pre(d.value) + 1}
+  reset_changes_nothing: {after: reset, holds: d.value == pre(d.value)}
 """
 
 
@@ -74,6 +76,9 @@ def test_each_kind_of_property_is_decided_and_a_failure_is_shrunk(tmp_path, caps
     steps = failed["trace"]["steps"]
     assert [s["action"] for s in steps] == ["up"] * 4                # the shortest way there
     assert steps[-1]["state"].startswith("d.value=4")
+    assert outcome["up_adds_one"]["holds"] is True
+    reset = outcome["reset_changes_nothing"]                         # false from 1 on
+    assert [s["action"] for s in reset["trace"]["steps"]] == ["up", "reset"]
 
 
 def test_exhaustive_mode_decides_reachability_and_counts_the_states(tmp_path, capsys):
@@ -95,14 +100,14 @@ def test_the_exhaustive_count_of_reachable_states(task, params, states, capsys):
     assert status == 0 and report["states"] == states
 
 
-def test_box_stacking_without_its_guard_fails_on_the_foundation(tmp_path, capsys):
+def test_box_stacking_without_its_guard_fails_on_the_foundation(task_copy, capsys):
     # the comment in the task warns that without `b.level >= 1` placing a stored box
     # sweeps the whole tower into storage, the foundation included
     text = (ROOT / "tasks/box_stacking.yaml").read_text()
     guarded = "      - every: u in box if b.level >= 1 and u.level > b.level\n"
     assert guarded in text
-    wrong = tmp_path / "box_stacking.yaml"
-    wrong.write_text(text.replace(guarded, "      - every: u in box if u.level > b.level\n"))
+    wrong = task_copy(text.replace(guarded, "      - every: u in box if u.level > b.level\n"),
+                      "box_stacking.yaml")
     capsys.readouterr()
     assert main(["test", str(wrong), "-p", "boxes=4"]) == 1
     out = capsys.readouterr().out

@@ -48,16 +48,14 @@ def test_a_png_render_is_one_sheet(tmp_path):
         assert im.format == "PNG" and im.size[0] > 0
 
 
-def without_world(tmp_path) -> Path:
+def without_world(task_copy) -> Path:
     text = Path(TASK).read_text()
-    task = tmp_path / "no_world.yaml"
-    task.write_text(text[:text.index("\nworld:")] + "\n")
-    return task
+    return task_copy(text[:text.index("\nworld:")] + "\n", "no_world.yaml")
 
 
 @pytest.mark.slow
-def test_a_task_without_a_world_section_is_refused_for_pymunk(tmp_path, capsys):
-    policy = plan(tmp_path, without_world(tmp_path))
+def test_a_task_without_a_world_section_is_refused_for_pymunk(tmp_path, task_copy, capsys):
+    policy = plan(tmp_path, without_world(task_copy))
     capsys.readouterr()
     assert main(["run", str(policy), "--world", "pymunk"]) == 2
     err = capsys.readouterr().err
@@ -76,15 +74,14 @@ def test_unusable_run_options_are_refused_before_the_trial(tmp_path, capsys, ext
     assert message in capsys.readouterr().err
 
 
-def out_of_reach(tmp_path) -> Path:
-    task = tmp_path / "far.yaml"
-    task.write_text(Path(TASK).read_text().replace("place: {put: b, x: x}",
-                                                   "place: {put: b, x: x + 100}"))
-    return task
+def out_of_reach(task_copy) -> Path:
+    return task_copy(Path(TASK).read_text().replace("place: {put: b, x: x}",
+                                                    "place: {put: b, x: x + 100}"), "far.yaml")
 
 
-def test_a_motion_out_of_reach_stops_safely_and_keeps_log_and_knowledge(tmp_path, capsys):
-    policy = plan(tmp_path, out_of_reach(tmp_path))
+def test_a_motion_out_of_reach_stops_safely_and_keeps_log_and_knowledge(tmp_path, task_copy,
+                                                                      capsys):
+    policy = plan(tmp_path, out_of_reach(task_copy))
     log, knowledge = tmp_path / "run.jsonl", tmp_path / "k.json"
     capsys.readouterr()
     assert main(["run", str(policy), "--world", "pymunk", "--log", str(log),
