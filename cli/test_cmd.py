@@ -91,8 +91,8 @@ def report_lines(model, report, path: str, elapsed: float) -> list[str]:
     lines += [f"    {p}" for p in report.model_problems]
     if not report.exhaustive:
         lines.append("  kernels and interpreter: " + (
-            "agree on every step compared" if not report.engine_mismatches else
-            f"{len(report.engine_mismatches)} steps differ"))
+            f"agree on all {report.compared:,} steps compared" if not report.engine_mismatches
+            else f"{len(report.engine_mismatches)} of {report.compared:,} steps differ"))
         lines += [f"    {m}" for m in report.engine_mismatches]
     return lines
 
@@ -140,4 +140,4 @@ def report_json(model, report, path: str, elapsed: float) -> dict:
                             "trace": trace(o.trace) if o.holds is False else None}
                            for o in report.outcomes],
             "model_problems": report.model_problems,
-            "engine_mismatches": report.engine_mismatches}
+            "engine_mismatches": report.engine_mismatches, "steps_compared": report.compared}

@@ -55,6 +55,7 @@ class Report:
     exhaustive: bool
     model_problems: list[str] = field(default_factory=list)
     engine_mismatches: list[str] = field(default_factory=list)
+    compared: int = 0                   # steps the kernels and the interpreter both took
 
     @property
     def ok(self) -> bool:
@@ -218,8 +219,16 @@ def search(model, examples: int, seed: int, max_steps: int, fast: int = 0) -> Re
                                     trace, note))
         else:
             outcomes.append(Outcome(prop.name, prop.kind, trace is None, prop.span, trace))
-    return Report(outcomes, walker.states + quick.states, walker.walks + quick.walks, False,
-                  engine_mismatches=compare_engines(model, walker.transitions))
+    if not walker.transitions:                 # no property played a walk: a few anyway
+        draw = random.Random(seed)
+        for _ in range(50):
+            walker.play((draw.randrange(MAX_SEED), [(draw.randrange(MAX_CHOICE),
+                                                     draw.randrange(MAX_SEED))
+                                                    for _ in range(max_steps)]))
+    report = Report(outcomes, walker.states + quick.states, walker.walks + quick.walks, False,
+                    engine_mismatches=compare_engines(model, walker.transitions))
+    report.compared = len(walker.transitions)
+    return report
 
 
 def _cut(model, k: int, trace: Trace) -> Trace:

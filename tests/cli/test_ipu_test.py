@@ -60,6 +60,7 @@ def test_every_shipped_task_has_properties_that_hold(task, capsys):
     assert status == 0, report
     assert report["properties"] and report["states"] > 0
     assert not report["model_problems"] and not report["engine_mismatches"]
+    assert report["steps_compared"] > 0
 
 
 def test_each_kind_of_property_is_decided_and_a_failure_is_shrunk(tmp_path, capsys):
