@@ -76,10 +76,10 @@ def report_lines(model, report, path: str, elapsed: float) -> list[str]:
     lines = [f"{path}: {n} propert{'y' if n == 1 else 'ies'}; {how} ({elapsed:.1f} s)"]
     if not n:
         lines.append("  (the task declares no properties: add a properties: section)")
-    after = {p.name: p.action for p in model.task.properties if p.kind == "after"}
+    about = {p.name: p.action for p in model.task.properties if p.action is not None}
     for o in report.outcomes:
         mark = {True: "ok  ", False: "FAIL", None: "?   "}[o.holds]
-        kind = f"after {after[o.name]}" if o.name in after else o.kind
+        kind = f"{o.kind} {about[o.name]}" if o.name in about else o.kind
         lines.append(f"  {mark} {o.name} ({kind}) {_where(o.span)}")
         if o.holds is not True:
             if o.note:

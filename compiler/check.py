@@ -226,24 +226,26 @@ def _outcomes(spec, typer: Typer, diag):
 def _properties(spec, typer: Typer, actions: dict, diag) -> list[ir.PropertyCheck]:
     out = []
     for name, prop in spec.properties.items():
-        raw, ctx, action = prop.formula, Ctx(f"property '{name}'", pre=True), None
+        raw, ctx, action, expr = prop.formula, Ctx(f"property '{name}'", pre=True), None, None
         try:
-            if prop.kind == "after":
-                action = _property_action(prop.after, actions)
+            if prop.action is not None:
+                action = _property_action(prop.action, actions, prop.kind)
                 ctx = replace(ctx, vars={var.name: var for var, _ in action.params})
-            expr = typer.boolean(text.expression(raw, spec.span), ctx)
+            if raw is not None:
+                expr = typer.boolean(text.expression(raw, spec.span), ctx)
         except TaskError as err:
             diag.error(err)
             continue
+        where = raw if raw is not None else prop.action
         out.append(ir.PropertyCheck(str(name), prop.kind, expr, str(prop.doc or ""),
-                                    text.span_of(raw, spec.span),
+                                    text.span_of(where, spec.span),
                                     action.name if action else None))
     return out
 
 
-def _property_action(name, actions: dict):
+def _property_action(name, actions: dict, kind: str):
     if str(name) not in actions:
-        raise CheckError(f"after: names no action '{name}'", text.span_of(name),
+        raise CheckError(f"{kind}: names no action '{name}'", text.span_of(name),
                          "actions: " + ", ".join(actions))
     return actions[str(name)]
 

@@ -1007,8 +1007,8 @@ class Codegen:
     def k_properties(self) -> str:
         body, faults = ["t = np.int64(s[T])", "pt = np.int64(pre[T])"], False
         for k, prop in enumerate(self.task.properties):
-            if prop.kind == "after":
-                continue                          # after_value evaluates those
+            if prop.expr is None or prop.kind == "after":
+                continue          # after_value evaluates those; the rest have no formula
             faults = faults or self.can_fault(prop.expr)
             body += [f"# {self.where(prop.span, 'property ' + prop.name)} ({prop.kind})",
                      f"if k == {k}:", f"    return {self.x(prop.expr, Scope())}"]

@@ -337,11 +337,11 @@ class PropertyCheck:
     ``action`` with its parameters bound (after)."""
 
     name: str
-    kind: str                          # invariant | never | reachable | after
-    expr: Expr
+    kind: str                  # invariant | never | reachable | after | deterministic | stochastic
+    expr: Expr | None          # None for deterministic and stochastic
     doc: str
     span: Span | None
-    action: str | None = None          # after: the action schema whose steps it follows
+    action: str | None = None  # after, deterministic, stochastic: the action schema
 
 
 @dataclass(frozen=True)

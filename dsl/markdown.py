@@ -301,7 +301,10 @@ def _properties_checked(spec: TaskSpec) -> list[str]:
     said = {"invariant": "always", "never": "never", "reachable": "can become true"}
     rows = []
     for name, prop in spec.properties.items():
-        when = f"after every `{prop.after}`" if prop.kind == "after" else said[prop.kind]
+        when = {"after": f"after every `{prop.action}`",
+                "deterministic": f"every `{prop.action}` has one outcome",
+                "stochastic": f"some `{prop.action}` has several outcomes"}.get(
+                    prop.kind, said.get(prop.kind))
         rows.append([f"`{name}`", when, _code(prop.formula), _prose(prop.doc)])
     return ["## Properties", "What the model must satisfy; `ipu test` looks for a "
             "counterexample.", _table(["property", "holds", "formula", "meaning"], rows)]

@@ -554,6 +554,8 @@ class ImportSpec(Spec):
 
 
 PROPERTY_KINDS = ("invariant", "never", "reachable")
+ACTION_KINDS = ("deterministic", "stochastic")        # about an action's outcomes
+ALL_PROPERTY_KINDS = (*PROPERTY_KINDS, "after", *ACTION_KINDS)
 
 
 class PropertyCheck(Spec):
@@ -570,6 +572,10 @@ class PropertyCheck(Spec):
     reachable: Cond | None = None
     after: Name | None = None
     holds: Cond | None = None
+    deterministic: Name | None = None
+    """An action every step of which has one outcome (next state and observation)."""
+    stochastic: Name | None = None
+    """An action some step of which has more than one outcome."""
 
     @model_validator(mode="after")
     def _one_kind(self):
@@ -577,20 +583,29 @@ class PropertyCheck(Spec):
             raise problem("after: ACTION and holds: go together",
                           hint="e.g. {after: place, holds: b.x == x}",
                           key="holds" if self.after is None else "after")
-        given = [k for k in (*PROPERTY_KINDS, "after") if getattr(self, k) is not None]
+        given = [k for k in ALL_PROPERTY_KINDS if getattr(self, k) is not None]
         if len(given) != 1:
-            raise problem("a property says exactly one of invariant, never, reachable or "
-                          "after" + (f", not {' and '.join(given)}" if given else ""),
+            raise problem("a property says exactly one of " + ", ".join(ALL_PROPERTY_KINDS)
+                          + (f", not {' and '.join(given)}" if given else ""),
                           hint="e.g. {invariant: all(b.level >= -1 for b in box)}",
                           key=given[1] if len(given) > 1 else None)
         return self
 
     @property
     def kind(self) -> str:
-        return next(k for k in (*PROPERTY_KINDS, "after") if getattr(self, k) is not None)
+        return next(k for k in ALL_PROPERTY_KINDS if getattr(self, k) is not None)
+
+    @property
+    def action(self):
+        """The action an after, deterministic or stochastic property is about."""
+        return self.after if self.kind == "after" else getattr(self, self.kind) \
+            if self.kind in ACTION_KINDS else None
 
     @property
     def formula(self):
+        """The condition of the property (None for deterministic and stochastic)."""
+        if self.kind in ACTION_KINDS:
+            return None
         return self.holds if self.kind == "after" else getattr(self, self.kind)
 
 

@@ -17,8 +17,8 @@ from numba import njit
 from ipu.runtime.kernel_table import after_value, legal, property_value, step
 from ipu.runtime.rng import uniform
 
-KINDS = ("invariant", "never", "reachable", "after")
-INVARIANT, NEVER, REACHABLE, AFTER = 0, 1, 2, 3
+KINDS = ("invariant", "never", "reachable", "after", "deterministic", "stochastic")
+INVARIANT, NEVER, REACHABLE, AFTER = 0, 1, 2, 3      # the kinds a walk's states decide
 ACTION_DRAW = 1_000_003               # the draw index that picks a walk's action
 
 
@@ -27,7 +27,7 @@ def _decide(props, s, pre, a, kinds, first, w):
     """Record walk w for the properties the state s (from pre by action a; -1 for an
     initial state) decides first."""
     for k in range(kinds.shape[0]):
-        if first[k] >= 0:
+        if first[k] >= 0 or kinds[k] > AFTER:
             continue
         if kinds[k] == AFTER:
             broken = a >= 0 and not after_value(props, pre, a, s, k)

@@ -204,6 +204,11 @@ def search(model, examples: int, seed: int, max_steps: int, fast: int = 0) -> Re
                      suppress_health_check=list(HealthCheck))
     outcomes = []
     for k, prop in enumerate(model.task.properties):
+        if prop.kind in OUTCOME_KINDS:
+            outcomes.append(_outcomes_by_walks(model, walker, prop, examples, seed + k,
+                                               max_steps))
+            continue
+
         def breaks(walk, k=k):
             return any(broken_at(model, k, *visit) for visit in visits(walker.play(walk)))
         try:
@@ -231,6 +236,62 @@ def search(model, examples: int, seed: int, max_steps: int, fast: int = 0) -> Re
     return report
 
 
+OUTCOME_KINDS = ("deterministic", "stochastic")
+OUTCOME_TRIES = 8                      # random draws per step when looking for a second outcome
+
+
+def two_outcomes(model, s, a: int, seed: int):
+    """Two different (next state, observation) outcomes of action a in state s among
+    OUTCOME_TRIES draws of its random numbers, or None."""
+    if model.n_uniforms == 0:
+        return None
+    seen = None
+    for i in range(OUTCOME_TRIES):
+        u = model.uniforms(1, seed * OUTCOME_TRIES + i, model.n_uniforms)[0]
+        out = np.empty_like(s)
+        obs, _, status = model.kernels.step(s, a, out, u)
+        if status < 0:
+            raise model.fault_error(status)
+        outcome = (out, int(obs))
+        if seen is None:
+            seen = outcome
+        elif outcome[1] != seen[1] or not np.array_equal(outcome[0], seen[0]):
+            return seen, outcome
+    return None
+
+
+def _outcome_note(model, a: int, pair) -> str:
+    (s1, o1), (s2, o2) = pair
+    return (f"{model.describe_action(a)} here can give {model.describe_obs(o1)} and "
+            f"{model.describe_state(s1)}, or {model.describe_obs(o2)} and "
+            f"{model.describe_state(s2)}")
+
+
+def _outcomes_by_walks(model, walker, prop, walks: int, seed: int, max_steps: int):
+    """A deterministic or stochastic property decided on the steps of random walks."""
+    draw, steps = random.Random(seed), 0
+    for _ in range(walks):
+        trace = walker.play((draw.randrange(MAX_SEED),
+                             [(draw.randrange(MAX_CHOICE), draw.randrange(MAX_SEED))
+                              for _ in range(max_steps)]))
+        for i, (_, pre, a) in enumerate(visits(trace)):
+            if a < 0 or model.task.ground_actions[a].schema != prop.action:
+                continue
+            steps += 1
+            pair = two_outcomes(model, pre, a, draw.randrange(MAX_SEED))
+            if pair is not None:
+                prefix = Trace(trace.initial, trace.steps[:i - 1])
+                note = _outcome_note(model, a, pair)
+                if prop.kind == "stochastic":
+                    return Outcome(prop.name, prop.kind, True, prop.span)
+                return Outcome(prop.name, prop.kind, False, prop.span, prefix, note)
+    if prop.kind == "deterministic":
+        return Outcome(prop.name, prop.kind, True, prop.span)
+    return Outcome(prop.name, prop.kind, None, prop.span, None,
+                   f"no step of {prop.action} had two outcomes in {steps:,} steps tried; "
+                   "--exhaustive decides")
+
+
 def _cut(model, k: int, trace: Trace) -> Trace:
     """The trace up to the first state that decides property k."""
     for i, visit in enumerate(visits(trace)):
@@ -250,6 +311,9 @@ def exhaust(model, limit: int) -> Report:
     graph = ReachableStates(model, flat)
     outcomes = []
     for n, prop in enumerate(model.task.properties):
+        if prop.kind in OUTCOME_KINDS:
+            outcomes.append(graph.outcomes_of(prop))
+            continue
         hit = next((edge for edge in graph.edges if broken_at(model, n, *graph.visit(edge))),
                    None)
         holds = hit is not None if prop.kind == "reachable" else hit is None
@@ -284,6 +348,32 @@ class ReachableStates:
                         self.parent[j] = (i, a)
                         following.append(j)
             frontier = following
+
+    def outcomes_of(self, prop) -> Outcome:
+        """A deterministic or stochastic property decided on every legal step of the
+        action from every reachable state: its outcomes are the (next state,
+        observation) pairs of positive probability."""
+        seen: dict[tuple[int, int], set] = {}
+        for a, i, j in self.edges:
+            if a is None or self.model.task.ground_actions[a].schema != prop.action:
+                continue
+            symbols = np.flatnonzero(self.flat.O[a, j] > 0)
+            seen.setdefault((a, i), set()).update((self.states[j].tobytes(), int(o))
+                                                  for o in symbols)
+        split = next(((a, i) for (a, i), outs in seen.items() if len(outs) > 1), None)
+        if prop.kind == "stochastic":
+            note = "" if split else f"every step of {prop.action} has one outcome"
+            return Outcome(prop.name, prop.kind, split is not None, prop.span, None, note)
+        if split is None:
+            return Outcome(prop.name, prop.kind, True, prop.span)
+        a, i = split
+        return Outcome(prop.name, prop.kind, False, prop.span, self._path_to_state(i),
+                       f"{self.model.describe_action(a)} here has "
+                       f"{len(seen[split])} outcomes")
+
+    def _path_to_state(self, i: int) -> Trace:
+        before = self.parent[i]
+        return self.path_to((None, i, i) if before is None else (before[1], before[0], i))
 
     def visit(self, edge):
         """(state, pre, action) of a transition's end (action -1 for an initial state)."""

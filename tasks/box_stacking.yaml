@@ -402,6 +402,9 @@ properties:
     doc: After store(b), box b is in storage, and so is every box that stood above it.
     after: store
     holds: b.level == -1 and all(u.level == -1 for u in box if pre(u.level) > pre(b.level))
+  placing_has_one_outcome:
+    doc: Given the coins, a placement's outcome is certain (the thesis' Algorithm 1).
+    deterministic: place
 
 world:
   doc: >

@@ -72,3 +72,6 @@ properties:
   the_goal_is_reachable:
     doc: Every parcel can be brought to its place.
     reachable: all(p.at == right_place(p) for p in parcel)
+  weighing_is_noisy:
+    doc: The scale can read the same parcel either way.
+    stochastic: weigh

@@ -144,3 +144,19 @@ def test_a_counterexample_only_the_compiled_walks_met_is_a_real_walk(tmp_path, c
         state, _, _, _ = it.step(model, state, action)
         assert it.describe(model, state) == s["state"]
     assert report["states"] > 5000
+
+
+@pytest.mark.parametrize("mode", [[], ["--exhaustive"]])
+def test_deterministic_and_stochastic_claims_about_an_action(task_copy, mode, capsys):
+    text = (ROOT / "tasks/parcel_sorting.yaml").read_text()
+    claim = "    stochastic: weigh\n"
+    assert claim in text
+    wrong = task_copy(text.replace(claim, claim + "  carrying_is_sure:\n"
+                                   "    doc: Wrong, carrying may slip.\n"
+                                   "    deterministic: carry\n"), "parcels.yaml")
+    status, report = run_json(capsys, str(wrong), *mode)
+    outcome = {p["name"]: p for p in report["properties"]}
+    assert status == 1
+    assert outcome["weighing_is_noisy"]["holds"] is True
+    assert outcome["carrying_is_sure"]["holds"] is False
+    assert "carry(" in outcome["carrying_is_sure"]["note"]
