@@ -2,15 +2,18 @@
 
 A walk is an initial state (drawn from the prior with a seed) and a list of moves, each
 a choice among the legal actions of the state it meets and a seed for the random
-numbers of its step. ``search`` lets hypothesis generate walks and, when one breaks a
-property, shrink it: fewer moves, earlier choices, seed 0 — so the trace a person
-reads is short. ``exhaust`` visits every reachable state of a small task instead (the
-task's flat model), and gives their number.
+numbers of its step. ``explore`` first runs many compiled walks (runtime/fast_walks.py)
+and keeps, per property, the first walk that decided it; ``search`` then lets
+hypothesis generate walks and, when one breaks a property, shrink it: fewer moves,
+earlier choices, seed 0 — so the trace a person reads is short. ``exhaust`` visits
+every reachable state of a small task instead (the task's flat model), gives their
+number and breadth-first, shortest counterexamples.
 
-Properties (compiler/ir.PropertyCheck) are evaluated by the compiled kernel
-``property_value(s, pre, k)``, with pre the state before the last action; an
-``invariant`` is broken by a state where it is false, ``never`` by one where it is
-true, and a ``reachable`` property holds once a state satisfies it.
+Properties (compiler/ir.PropertyCheck): ``invariant``, ``never`` and ``reachable`` are
+evaluated by the kernel ``property_value(s, pre, k)``, with pre the state before the
+last action; ``after`` by ``after_value(pre, a, s, k)`` on every step of its action;
+``deterministic`` and ``stochastic`` by taking the action's steps again with other
+random numbers (``two_outcomes``), or from the flat model's outcomes.
 """
 
 from __future__ import annotations
@@ -130,6 +133,12 @@ def walks(max_steps: int):
     return st.tuples(st.integers(0, MAX_SEED), moves)
 
 
+def random_walk(draw: random.Random, max_steps: int):
+    """A walk of the form ``walks`` draws, drawn without hypothesis."""
+    return (draw.randrange(MAX_SEED),
+            [(draw.randrange(MAX_CHOICE), draw.randrange(MAX_SEED)) for _ in range(max_steps)])
+
+
 FAST_CHUNK = 100_000                  # compiled walks per batch of initial states
 
 
@@ -227,9 +236,7 @@ def search(model, examples: int, seed: int, max_steps: int, fast: int = 0) -> Re
     if not walker.transitions:                 # no property played a walk: a few anyway
         draw = random.Random(seed)
         for _ in range(50):
-            walker.play((draw.randrange(MAX_SEED), [(draw.randrange(MAX_CHOICE),
-                                                     draw.randrange(MAX_SEED))
-                                                    for _ in range(max_steps)]))
+            walker.play(random_walk(draw, max_steps))
     report = Report(outcomes, walker.states + quick.states, walker.walks + quick.walks, False,
                     engine_mismatches=compare_engines(model, walker.transitions))
     report.compared = len(walker.transitions)
@@ -271,9 +278,7 @@ def _outcomes_by_walks(model, walker, prop, walks: int, seed: int, max_steps: in
     """A deterministic or stochastic property decided on the steps of random walks."""
     draw, steps = random.Random(seed), 0
     for _ in range(walks):
-        trace = walker.play((draw.randrange(MAX_SEED),
-                             [(draw.randrange(MAX_CHOICE), draw.randrange(MAX_SEED))
-                              for _ in range(max_steps)]))
+        trace = walker.play(random_walk(draw, max_steps))
         for i, (_, pre, a) in enumerate(visits(trace)):
             if a < 0 or model.task.ground_actions[a].schema != prop.action:
                 continue
