@@ -43,7 +43,8 @@ def add_test(sub) -> None:
 
 def run_test(args) -> int:
     from ipu.compiler.errors import CheckError
-    from ipu.runtime.property_search import exhaust, search
+    from ipu.runtime.exhaustive import exhaust
+    from ipu.runtime.property_search import search
     from ipu.runtime.testing import check_model
     _, task = load_checked(args)
     model = compile_checked(args, task)
