@@ -58,6 +58,7 @@ def test_impossible_settings_are_refused(box_model, field, value):
         plan_pgi(box_model(boxes=2), settings)
 
 
+@pytest.mark.slow                      # two exact solves and a plan, ~35 s
 def test_questions_pay_at_height_limit_one(box_model):
     # With a fall above level 1 fatal, asking beats trying (thesis §5.3, E7).
     quiet = box_model(boxes=4, height_limit=1, questions=0)
@@ -71,9 +72,11 @@ def test_questions_pay_at_height_limit_one(box_model):
     assert stats.mean_discounted_reward >= 0.97 * v_ask - stats.ci95_discounted_reward
 
 
-@pytest.mark.parametrize("yellow", range(5))
+@pytest.mark.parametrize("yellow", [pytest.param(y, marks=pytest.mark.slow) if y != 2 else y
+                                    for y in range(5)])
 def test_colour_constraint_is_met_when_it_can_be(box_model, yellow):
-    # Thesis E9: six boxes, 0..4 of the five movable ones yellow.
+    # Thesis E9: six boxes, 0..4 of the five movable ones yellow (each count is a task
+    # compiled of its own, ~17 s; the default suite keeps one).
     model = box_model(boxes=6, prefs="tasks/prefs/no_yellow_on_level_1.yaml",
                       yellow_boxes=yellow)
     plan = plan_pgi(model, PGISettings(length=15, width=10, particles=300, iterations=20,
