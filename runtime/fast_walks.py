@@ -15,6 +15,7 @@ import numpy as np
 from numba import njit
 
 from ipu.runtime.kernel_table import after_value, legal, property_value, step
+from ipu.runtime.passes import _draw
 from ipu.runtime.rng import uniform
 
 KINDS = ("invariant", "never", "reachable", "after", "deterministic", "stochastic")
@@ -51,6 +52,29 @@ def _pick(kernels, s, options, seed, w, k):
 
 
 @njit(cache=True)
+def _walk_step(kernels, s, out, options, u, seed, w, k):
+    """Step k of walk w from s, the next state into ``out``: (action, observation,
+    status); action -1 when no action is legal. The one place a walk's choices and
+    random numbers are drawn, so that a replay is the walk."""
+    a = _pick(kernels, s, options, seed, w, k)
+    if a < 0:
+        return np.int64(-1), np.int64(0), np.int64(0)
+    _draw(u, seed, w, k)
+    obs, _, status = step(kernels, s, a, out, u)
+    return a, obs, status
+
+
+@njit(cache=True)
+def step_of_walk(kernels, s, n_actions, seed, w, k, n_u):
+    """``_walk_step`` for Python: (action, observation, status, next state)."""
+    out = np.empty_like(s)
+    options = np.empty(n_actions, np.int64)
+    u = np.empty(max(n_u, 1))
+    a, obs, status = _walk_step(kernels, s, out, options, u, seed, w, k)
+    return a, obs, status, out
+
+
+@njit(cache=True)
 def random_walks(kernels, props, S0, n_actions, kinds, max_steps, seed, n_u):
     """(first walk deciding each property or -1, states visited, walk of the first
     model fault or -1)."""
@@ -66,12 +90,9 @@ def random_walks(kernels, props, S0, n_actions, kinds, max_steps, seed, n_u):
         visited += 1
         _decide(props, s, pre, -1, kinds, first, w)
         for k in range(max_steps):
-            a = _pick(kernels, s, options, seed, w, k)
+            a, _, status = _walk_step(kernels, s, out, options, u, seed, w, k)
             if a < 0:
                 break
-            for j in range(u.shape[0]):
-                u[j] = uniform(seed, w, k, j)
-            _, _, status = step(kernels, s, a, out, u)
             if status < 0:
                 return first, visited, w
             pre[:] = s
@@ -95,13 +116,8 @@ def replay(kernels, start, n_actions, max_steps, seed, w, n_u):
     u = np.empty(max(n_u, 1))
     n = 0
     for k in range(max_steps):
-        a = _pick(kernels, s, options, seed, w, k)
-        if a < 0:
-            break
-        for j in range(u.shape[0]):
-            u[j] = uniform(seed, w, k, j)
-        obs, _, status = step(kernels, s, a, out, u)
-        if status < 0:
+        a, obs, status = _walk_step(kernels, s, out, options, u, seed, w, k)
+        if a < 0 or status < 0:
             break
         actions[n], observations[n] = a, obs
         states[n] = out

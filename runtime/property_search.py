@@ -155,8 +155,9 @@ class FastWalks:
 def explore(model, walks: int, seed: int, max_steps: int) -> FastWalks:
     """``walks`` compiled random walks (runtime/fast_walks.py) against every property."""
     from . import fast_walks
-    from .kernel_table import kernel_table, property_table
-    table, props = kernel_table(model.kernels), property_table(model.kernels)
+    from .kernel_table import property_table
+    from .planner import planner_for
+    table, props = planner_for(model).kernel_table, property_table(model.kernels)
     kinds = np.array([fast_walks.KINDS.index(p.kind) for p in model.task.properties],
                      np.int64)
     traces, states = [None] * len(kinds), 0
@@ -191,13 +192,10 @@ def _raise_fault(model, table, start, max_steps, stream, w) -> None:
     code = model.kernels.legal_all(s, mask)
     if code < 0:
         raise model.fault_error(code)
-    from .rng import uniform
-    k = len(actions)
-    for a in np.flatnonzero(mask):
-        u = np.array([uniform(stream, w, k, j) for j in range(max(model.n_uniforms, 1))])
-        _, _, status = model.kernels.step(s, int(a), np.empty_like(s), u)
-        if status < 0:
-            raise model.fault_error(status)
+    _, _, status, _ = fast_walks.step_of_walk(table, s, model.n_actions, stream, w,
+                                              len(actions), model.n_uniforms)
+    if status < 0:
+        raise model.fault_error(status)
 
 
 def search(model, examples: int, seed: int, max_steps: int, fast: int = 0) -> Report:

@@ -160,3 +160,13 @@ def test_deterministic_and_stochastic_claims_about_an_action(task_copy, mode, ca
     assert outcome["weighing_is_noisy"]["holds"] is True
     assert outcome["carrying_is_sure"]["holds"] is False
     assert "carry(" in outcome["carrying_is_sure"]["note"]
+
+
+def test_a_model_fault_met_by_the_compiled_walks_is_bad_input_with_its_place(tmp_path, capsys):
+    path = tmp_path / "counter.yaml"
+    path.write_text(COUNTER.replace("    when: d.value < 5\n    do: [d.value = d.value + 1]",
+                                    "    do: [d.value = d.value + 2]"))
+    capsys.readouterr()
+    assert main(["test", str(path), "--examples", "5"]) == 2
+    err = capsys.readouterr().err
+    assert f"{path}:" in err and "Traceback" not in err
