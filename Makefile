@@ -10,7 +10,11 @@ STAMP := $(VENV)/.installed
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e '.[test]'
+	$(BIN)/python -m pip install -q -e '.[test,ui]'
+	# the browser tests of ipu serve drive Debian's chromium (Playwright downloads nothing)
+	command -v chromium >/dev/null || { [ "$$(id -u)" = 0 ] && apt-get update -q && \
+		apt-get install -y -q --no-install-recommends chromium >/dev/null; } || \
+		echo "make: chromium is not installed, so the browser tests will be skipped"
 	# the planning passes serve every task: compiled once here, not at the first plan
 	$(BIN)/python -m ipu.runtime.planner
 	touch $(STAMP)

@@ -16,7 +16,7 @@ from .summary import check_json, check_text
 COMMAND_LINE = "<command line>"
 
 
-def _overrides(pairs: list[str], origin: str = COMMAND_LINE) -> dict:
+def param_overrides(pairs: list[str], origin: str = COMMAND_LINE) -> dict:
     """name -> (text, span); the spans point into the -p options, shown as one line,
     of the command line or of wherever else they came from (a policy file's record)."""
     options = [f"-p {pair}".replace("\n", " ") for pair in pairs or []]
@@ -121,7 +121,7 @@ def load_checked(args):
     if prefs is not None:
         _prefs_match(prefs, spec)
     origin = getattr(args, "params_origin", None) or COMMAND_LINE
-    options = CheckOptions(overrides=_overrides(args.params, origin), prefs=prefs,
+    options = CheckOptions(overrides=param_overrides(args.params, origin), prefs=prefs,
                            max_actions=args.max_actions)
     return spec, check_task(spec, options)
 

@@ -100,14 +100,14 @@ def run_plan(args) -> int:
     start = time.perf_counter()
     try:
         with planning_progress(args, settings.iterations) as progress:
-            graph, value, cvalue, iterations, converged, notes, honest = _solve(
+            graph, value, cvalue, iterations, converged, notes, honest = solve(
                 args, model, settings, progress)
     except BadPlanInput as exc:
         return bad_input(*exc.args)
     except SettingsError as exc:
         return bad_input(str(exc), exc.hint or "see ipu plan --help")
     plan_s = time.perf_counter() - start
-    doc = _document(args, model, task, settings, graph, value, cvalue, iterations,
+    doc = plan_document(args, model, task, settings, graph, value, cvalue, iterations,
                     converged, notes, knowledge)
     if honest is not None:
         doc["value_estimate"] = honest.as_dict()
@@ -144,7 +144,9 @@ def run_plan(args) -> int:
     return EXIT_OK
 
 
-def _solve(args, model, settings, progress=None):
+def solve(args, model, settings, progress=None):
+    """(graph, value, constraint value, iterations, converged, notes, honest estimate)
+    of ``args.solver`` on ``model``; ``progress`` as runtime.pgi.plan_pgi takes it."""
     from ipu.runtime.exact import ExactRefused, exact_graph, solve_exact
     from ipu.runtime.evaluation import plan_value
     from ipu.runtime.pgi import plan_pgi
@@ -186,8 +188,10 @@ def _ignored_constraints(model, solver) -> str:
             "alone, so they were ignored; plan with --solver cpgi to keep them")
 
 
-def _document(args, model, task, settings, graph, value, cvalue, iterations, converged,
-              notes, knowledge):
+def plan_document(args, model, task, settings, graph, value, cvalue, iterations, converged,
+                  notes, knowledge):
+    """The policy file's document; reads ``args.task``, ``prefs``, ``solver``, ``seed``
+    and ``knowledge`` (the path the knowledge came from)."""
     from dataclasses import asdict
 
     from ipu.runtime.beliefs import node_statistics

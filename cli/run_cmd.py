@@ -72,7 +72,7 @@ def run_run(args) -> int:
                     "run", "ipu simulate runs baselines; plan with --solver pgi to run")
     try:
         user = _user(args.user, args.seed, args.answer_timeout)
-        state = _true_state(model, args.hidden, args.seed)
+        state = true_state(model, args.hidden, args.seed)
         problem = _unusable_outputs(args, model)
     except ValueError as exc:
         return bad_input(*exc.args)
@@ -85,7 +85,7 @@ def run_run(args) -> int:
         return bad_input(f"{args.policy}: solver.settings: {exc}",
                          "plan again with `ipu plan TASK -o FILE`")
     try:
-        world = _world(args, model, state)
+        world = make_world(args, model, state)
     except ArmError as exc:                      # the robot bridge is unreachable or refuses
         return bad_input(f"--world {args.world}: {exc}", "is the bridge running and is this "
                          "its address? `ipu bridge --port P` starts a simulated one")
@@ -114,7 +114,7 @@ def run_run(args) -> int:
         frames.save(args.render)
     if trial.stopped:
         print(f"ipu run: the trial stopped safely: {trial.stopped}", file=sys.stderr)
-    summary = _summary(model, trial, args)
+    summary = trial_summary(model, trial, args)
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
@@ -168,7 +168,7 @@ def _close(world) -> None:
         close()
 
 
-def _world(args, model, state):
+def make_world(args, model, state):
     from ipu.runtime.execute import ModelWorld
     if args.world == "model":
         return ModelWorld(model, state, args.seed)
@@ -273,7 +273,7 @@ def _ask(prompt: str, timeout: float | None) -> str:
     return line.decode("utf-8", "replace")
 
 
-def _true_state(model, text: str, seed: int):
+def true_state(model, text: str, seed: int):
     """The world's initial state: sampled from the policy's belief, then --hidden."""
     state = model.sample_initial(1, seed + 104_729)[0].copy()
     names = {model.layout.names[s]: s for s in model.hidden_slots}
@@ -328,7 +328,7 @@ def _printer(model):
     return show
 
 
-def _summary(model, trial, args) -> dict:
+def trial_summary(model, trial, args) -> dict:
     from ipu.compiler.layout import STATUS_NAMES
     totals = observation_totals(model, trial.steps)
     status = "stopped" if trial.stopped else STATUS_NAMES[trial.status]

@@ -117,27 +117,38 @@ def answer_choices(model, action: int) -> list[tuple[int, int]]:
     return [(s, s - sig.offset) for s in answers_of(model, action) if s != silent]
 
 
-def picture(model, action: int, state, choices) -> list[str]:
-    """The body asked about as a box of text, each answer's number where the world
-    binding puts its point mass (a coin in its cell); no lines without such a body."""
+def answer_places(model, action: int, state, choices) -> dict[int, float]:
+    """Where each answer lies along the body asked about, as a share of its width
+    (answer number, from 1, to 0..1): where the world binding puts the point mass (a
+    coin in its cell) when the property takes that answer. Empty when no body shows it."""
     target = _target(model, action)
     if target is None or model.task.world is None:
-        return []
+        return {}
     obj, prop = target
     slot = model.layout.slot(obj, prop)
-    world, marks = WorldMap(model.task), {}
+    world, places = WorldMap(model.task), {}
     try:
         for number, (_, value) in enumerate(choices, 1):
             trial = np.array(state, np.int32)
             trial[slot] = value
             body = next((b for b in world.bodies(trial) if b.obj == obj), None)
             if body is None:
-                return []
-            marks[number] = body.point_x / body.width
+                return {}
+            places[number] = body.point_x / body.width
     except (EvalError, ValueError, ZeroDivisionError):
+        return {}
+    return places
+
+
+def picture(model, action: int, state, choices) -> list[str]:
+    """The body asked about as a box of text, each answer's number at its place
+    (answer_places); no lines without such a body."""
+    places = answer_places(model, action, state, choices)
+    if not places:
         return []
+    obj, prop = _target(model, action)
     row = [" "] * PICTURE_WIDTH
-    for number, share in marks.items():
+    for number, share in places.items():
         label = str(number)
         at = min(max(round(share * PICTURE_WIDTH) - len(label) // 2, 0),
                  PICTURE_WIDTH - len(label))

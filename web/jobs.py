@@ -1,0 +1,279 @@
+"""The served task and the work the page starts on it: plans (one at a time, in a
+thread, their progress kept for the page to poll) and trials (each in a thread, paused
+at a question until the person answers it in the page).
+
+Everything a job writes goes into the session's output folder: the policy file of a
+plan, the step log and the summary of a trial.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import queue
+import threading
+import time
+import traceback
+from argparse import Namespace
+from dataclasses import asdict
+from pathlib import Path
+
+from ipu.compiler import compile_task
+from ipu.compiler.check import CheckOptions, check_task
+from ipu.dsl import TaskError, TaskErrors, load_prefs_file, load_task_file
+from ipu.runtime.documents import JsonLinesLog, atomic_write_bytes
+from ipu.runtime.execute import execute
+from ipu.runtime.pgi import PGISettings, SettingsError
+from ipu.runtime.policy_file import write_policy
+from ipu.runtime.users import answer_choices, answer_places, question_text
+
+from ipu.cli.commands import param_overrides
+from ipu.cli.plan_cmd import BadPlanInput, plan_document, solve
+from ipu.cli.run_cmd import make_world, trial_summary, true_state
+from .scene import scene
+
+SERVE_ORIGIN = "<ipu serve -p>"
+
+
+class BadRequest(Exception):
+    """(message, field): a request the page must correct; shown beside the field."""
+
+    def __init__(self, message: str, field: str | None = None, hint: str | None = None):
+        super().__init__(message)
+        self.message, self.field, self.hint = message, field, hint
+
+
+class Session:
+    """One task as ``ipu serve`` was started on it, and the jobs started since."""
+
+    def __init__(self, task_path: str, params: list[str], out_dir: Path):
+        self.task_path, self.pairs = str(task_path), list(params)
+        self.task_text = Path(task_path).read_text(encoding="utf-8")
+        self.spec = load_task_file(task_path)
+        self.overrides = param_overrides(self.pairs, SERVE_ORIGIN)
+        self.task = check_task(self.spec, CheckOptions(overrides=self.overrides))
+        self.out_dir = Path(out_dir)
+        self.plans: dict[int, PlanJob] = {}
+        self.trials: dict[int, TrialJob] = {}
+        self._ids = itertools.count(1)
+        self.planning = threading.Lock()        # one plan at a time: numba's threads
+
+    @property
+    def params(self) -> list[tuple[str, str]]:
+        return [(k.strip(), v.strip()) for k, _, v in (p.partition("=") for p in self.pairs)]
+
+    def out_path(self, name: str) -> Path:
+        """A file of the output folder; BadRequest for a name that would leave it."""
+        if not name or "/" in name or "\\" in name or name.startswith(".") or \
+                len(name) > 100 or not all(c.isalnum() or c in "-_." for c in name):
+            raise BadRequest(f"'{name[:100]}' is not a file name ipu writes: use letters, "
+                             "digits, '-', '_' and '.', no folders", "filename")
+        path = (self.out_dir / name).resolve()
+        if path.parent != self.out_dir.resolve():
+            raise BadRequest("files are saved in the output folder only", "filename")
+        return path
+
+    def next_id(self) -> int:
+        return next(self._ids)
+
+    def start_plan(self, prefs_name: str | None, settings: PGISettings) -> "PlanJob":
+        prefs_path = None
+        if prefs_name:
+            prefs_path = self.out_path(prefs_name)
+            if not prefs_path.is_file():
+                raise BadRequest(f"no saved preference file '{prefs_name}'", "prefs",
+                                 "save the preferences first")
+        try:
+            settings.validate()
+        except SettingsError as exc:
+            raise BadRequest(str(exc), "settings", exc.hint) from None
+        if not self.planning.acquire(blocking=False):
+            raise BadRequest("a plan is being made; wait until it is done", "plan")
+        job = PlanJob(self, self.next_id(), prefs_path, settings)
+        self.plans[job.id] = job
+        threading.Thread(target=job.run, name=f"plan-{job.id}", daemon=True).start()
+        return job
+
+    def start_trial(self, plan_id: int, world: str, seed: int) -> "TrialJob":
+        plan = self.plans.get(plan_id)
+        if plan is None or plan.state != "done":
+            raise BadRequest("plan first: there is no finished plan to run", "plan")
+        if world == "pymunk" and self.task.world is None:
+            raise BadRequest(f"task {self.task.name} has no world: section, so it has no "
+                             "physical world", "world")
+        for other in self.trials.values():       # one person answers one trial at a time
+            other.cancel()
+        job = TrialJob(self, self.next_id(), plan, world, seed)
+        self.trials[job.id] = job
+        threading.Thread(target=job.run, name=f"trial-{job.id}", daemon=True).start()
+        return job
+
+
+class PlanJob:
+    """Check, compile and plan the task with a saved preference file."""
+
+    def __init__(self, session: Session, job_id: int, prefs_path: Path | None,
+                 settings: PGISettings):
+        self.session, self.id, self.prefs_path, self.settings = (session, job_id,
+                                                                 prefs_path, settings)
+        self.state, self.phase, self.error = "running", "checking", None
+        self.progress: list[dict] = []
+        self.result: dict | None = None
+        self.model = self.graph = None
+        self.started, self.finished = time.monotonic(), None
+
+    def run(self) -> None:
+        try:
+            self._plan()
+            self.state = "done"
+        except (TaskError, TaskErrors) as exc:
+            first = exc.errors[0] if isinstance(exc, TaskErrors) else exc
+            self._fail(first.headline(), first.hint)
+        except (BadPlanInput, SettingsError) as exc:
+            self._fail(str(exc.args[0]), exc.args[1] if len(exc.args) > 1 else None)
+        except Exception as exc:                   # noqa: BLE001 - shown, never raised
+            traceback.print_exc()
+            self._fail(f"internal error while planning: {type(exc).__name__}: {exc}",
+                       "the server's terminal shows the details")
+        finally:
+            self.finished = time.monotonic()
+            self.session.planning.release()
+
+    def _fail(self, message: str, hint: str | None) -> None:
+        self.state, self.error = "failed", {"message": message, "hint": hint}
+
+    def _plan(self) -> None:
+        s = self.session
+        prefs = load_prefs_file(self.prefs_path) if self.prefs_path else None
+        task = check_task(s.spec, CheckOptions(overrides=s.overrides, prefs=prefs))
+        self.phase = "compiling"
+        prefs_text = self.prefs_path.read_text(encoding="utf-8") if self.prefs_path else None
+        model = compile_task(task, s.task_text, prefs_text=prefs_text)
+        solver = "cpgi" if task.constraints else "pgi"
+        policy = s.out_path(f"policy-{self.id}.json")
+        args = Namespace(task=s.task_path, prefs=str(self.prefs_path) if prefs else None,
+                         solver=solver, seed=self.settings.seed, knowledge=None)
+        settings = PGISettings(**{**asdict(self.settings),
+                                  "objective": "reward" if solver == "pgi" else "constraint"})
+        self.phase = "planning"
+        graph, value, cvalue, iterations, converged, notes, honest = solve(
+            args, model, settings, self._progress)
+        self.phase = "writing"
+        write_policy(policy, plan_document(args, model, task, settings, graph, value, cvalue,
+                                           iterations, converged, notes, ({}, 0)))
+        self.model, self.graph, self.settings = model, graph, settings
+        self.result = {"solver": solver, "value": value, "constraint_value": cvalue,
+                       "constraint_rate": honest.constraint_rate if honest else None,
+                       "iterations": iterations, "converged": converged, "notes": notes,
+                       "policy": policy.name, "compile_s": round(model.compile_s, 2),
+                       "plan_s": round(time.monotonic() - self.started, 2),
+                       "questions": bool(model.is_oracle.any())}
+
+    def _progress(self, iteration, value, cvalue, elapsed) -> None:
+        self.progress.append({"iteration": int(iteration), "value": float(value),
+                              "constraint_value": None if cvalue is None else float(cvalue),
+                              "elapsed": round(float(elapsed), 2)})
+
+    def as_dict(self) -> dict:
+        return {"id": self.id, "state": self.state, "phase": self.phase,
+                "iterations": self.settings.iterations, "progress": self.progress[-200:],
+                "result": self.result, "error": self.error,
+                "elapsed": round((self.finished or time.monotonic()) - self.started, 1)}
+
+
+class TrialCancelled(Exception):
+    """A newer trial took the person's attention."""
+
+
+class WebUser:
+    """The person at the page: a question waits as ``pending`` until ``give`` answers
+    it (an answer number from 1, or None for "don't know")."""
+
+    def __init__(self, observed):
+        self.observed, self.pending = observed, None
+        self._answers: queue.Queue = queue.Queue()
+        self._asked = 0
+
+    def answer(self, model, action: int, world_obs: int) -> int | None:
+        choices = answer_choices(model, action)
+        places = answer_places(model, action, self.observed(), choices)
+        self._asked += 1
+        self.pending = {"id": self._asked, "text": question_text(model, action),
+                        "action": model.describe_action(action),
+                        "choices": [{"number": i, "label": model.describe_obs(symbol),
+                                     "place": places.get(i)}
+                                    for i, (symbol, _) in enumerate(choices, 1)]}
+        try:
+            number = self._answers.get()
+        finally:
+            self.pending = None
+        if number is TrialCancelled:
+            raise TrialCancelled()
+        return None if number is None else choices[number - 1][0]
+
+    def give(self, question_id: int, number: int | None) -> None:
+        asked = self.pending
+        if asked is None or asked["id"] != question_id:
+            raise BadRequest("that question is no longer asked", "answer")
+        if number is not None and not 1 <= number <= len(asked["choices"]):
+            raise BadRequest(f"choose an answer from 1 to {len(asked['choices'])}, or "
+                             "don't know", "answer")
+        self._answers.put(number)
+
+    def cancel(self) -> None:
+        self._answers.put(TrialCancelled)
+
+
+class TrialJob:
+    """One trial of a finished plan, in the model or the pymunk world."""
+
+    def __init__(self, session: Session, job_id: int, plan: PlanJob, world: str, seed: int):
+        self.session, self.id, self.plan, self.world_kind, self.seed = (session, job_id,
+                                                                        plan, world, seed)
+        self.state, self.error, self.summary = "running", None, None
+        self.steps: list[dict] = []
+        self.scenes: list = []
+        self.user: WebUser | None = None
+        self.log_name = f"trial-{job_id}.jsonl"
+
+    def run(self) -> None:
+        model, s = self.plan.model, self.session
+        args = Namespace(world=self.world_kind, seed=self.seed, log=self.log_name,
+                         knowledge=None, render=None)
+        log = JsonLinesLog(s.out_path(self.log_name))
+        try:
+            world = make_world(args, model, true_state(model, "", self.seed))
+            self.user = WebUser(world.observed)
+            self.scenes.append(scene(model, world))
+
+            def on_step(record):
+                log.write(record)
+                self.steps.append(record)
+                self.scenes.append(scene(model, world))
+
+            trial = execute(model, self.plan.graph, world, self.user, self.plan.settings,
+                            self.seed, on_step=on_step)
+            self.summary = trial_summary(model, trial, args)
+            text = json.dumps(self.summary, indent=1, sort_keys=True) + "\n"
+            atomic_write_bytes(s.out_path(f"trial-{self.id}.json"), text.encode("utf-8"))
+            self.state = "done"
+        except TrialCancelled:
+            self.state = "cancelled"
+        except Exception as exc:                   # noqa: BLE001 - shown, never raised
+            traceback.print_exc()
+            self.state = "failed"
+            self.error = {"message": f"the trial failed: {type(exc).__name__}: {exc}",
+                          "hint": "the server's terminal shows the details"}
+        finally:
+            log.close()
+
+    def cancel(self) -> None:
+        if self.user is not None and self.state == "running":
+            self.user.cancel()
+
+    def as_dict(self) -> dict:
+        asking = self.user.pending if self.user else None
+        return {"id": self.id, "state": "asking" if asking else self.state,
+                "world": self.world_kind, "steps": self.steps, "scenes": self.scenes,
+                "question": asking,
+                "summary": self.summary, "error": self.error, "log": self.log_name}
