@@ -56,7 +56,10 @@ class Session:
         self.plans: dict[int, PlanJob] = {}
         self.trials: dict[int, TrialJob] = {}
         self._ids = itertools.count(1)
-        self.planning = threading.Lock()        # one plan at a time: numba's threads
+        # Planning and a trial's steps (which may replan) take turns: numba's parallel
+        # kernels are not to be entered from two threads at once. A trial lets go while
+        # it waits for an answer.
+        self.busy = threading.Lock()
 
     @property
     def params(self) -> list[tuple[str, str]]:
@@ -87,8 +90,9 @@ class Session:
             settings.validate()
         except SettingsError as exc:
             raise BadRequest(str(exc), "settings", exc.hint) from None
-        if not self.planning.acquire(blocking=False):
-            raise BadRequest("a plan is being made; wait until it is done", "plan")
+        if not self.busy.acquire(timeout=2.0):
+            raise BadRequest("ipu is busy planning or running a trial's step; try again "
+                             "when it is done", "plan")
         job = PlanJob(self, self.next_id(), prefs_path, settings)
         self.plans[job.id] = job
         threading.Thread(target=job.run, name=f"plan-{job.id}", daemon=True).start()
@@ -137,7 +141,7 @@ class PlanJob:
                        "the server's terminal shows the details")
         finally:
             self.finished = time.monotonic()
-            self.session.planning.release()
+            self.session.busy.release()
 
     def _fail(self, message: str, hint: str | None) -> None:
         self.state, self.error = "failed", {"message": message, "hint": hint}
@@ -189,8 +193,8 @@ class WebUser:
     """The person at the page: a question waits as ``pending`` until ``give`` answers
     it (an answer number from 1, or None for "don't know")."""
 
-    def __init__(self, observed):
-        self.observed, self.pending = observed, None
+    def __init__(self, observed, busy: threading.Lock):
+        self.observed, self.busy, self.pending = observed, busy, None
         self._answers: queue.Queue = queue.Queue()
         self._asked = 0
 
@@ -203,9 +207,11 @@ class WebUser:
                         "choices": [{"number": i, "label": model.describe_obs(symbol),
                                      "place": places.get(i)}
                                     for i, (symbol, _) in enumerate(choices, 1)]}
+        self.busy.release()                 # others may plan while the person thinks
         try:
             number = self._answers.get()
         finally:
+            self.busy.acquire()
             self.pending = None
         if number is TrialCancelled:
             raise TrialCancelled()
@@ -241,9 +247,10 @@ class TrialJob:
         args = Namespace(world=self.world_kind, seed=self.seed, log=self.log_name,
                          knowledge=None, render=None)
         log = JsonLinesLog(s.out_path(self.log_name))
+        s.busy.acquire()
         try:
             world = make_world(args, model, true_state(model, "", self.seed))
-            self.user = WebUser(world.observed)
+            self.user = WebUser(world.observed, s.busy)
             self.scenes.append(scene(model, world))
 
             def on_step(record):
@@ -265,6 +272,7 @@ class TrialJob:
             self.error = {"message": f"the trial failed: {type(exc).__name__}: {exc}",
                           "hint": "the server's terminal shows the details"}
         finally:
+            s.busy.release()
             log.close()
 
     def cancel(self) -> None:
