@@ -164,8 +164,10 @@ def physics_trials(policy: str, level: int, trials: int, seed: int):
     unknown = [s for s in model.hidden_slots if not _known_slot(model, s)]
 
     def one(trial_seed: int, hidden: str = ""):
-        state = run_cmd._true_state(model, hidden, trial_seed)
-        world = Recorder(run_cmd._pymunk_world(model, state, trial_seed))
+        state = run_cmd.true_state(model, hidden, trial_seed)
+        world = Recorder(run_cmd.make_world(argparse.Namespace(world="pymunk",
+                                                                 seed=trial_seed),
+                                            model, state))
         trial = execute(model, graph, world, TruthfulUser(), settings, trial_seed)
         twin = execute(model, graph, ModelWorld(model, state, trial_seed), TruthfulUser(),
                        settings, trial_seed)

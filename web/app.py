@@ -7,6 +7,7 @@ shows beside the field it names, never a traceback.
 from __future__ import annotations
 
 import json
+import math
 import traceback
 from pathlib import Path
 
@@ -27,6 +28,25 @@ from .prefs_form import PrefsForm, check_rows, choices
 from .security import MAX_BODY, SameOrigin
 
 STATIC = Path(__file__).with_name("static")
+
+
+class Json(JSONResponse):
+    """JSON with a value that is not a number (a value nobody measured: NaN, or the
+    -inf of a constraint nothing met) sent as null, which JSON can say."""
+
+    def render(self, content) -> bytes:
+        return json.dumps(_finite(content), ensure_ascii=False, allow_nan=False,
+                          separators=(",", ":")).encode("utf-8")
+
+
+def _finite(value):
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    return value
 WORLDS = ("model", "pymunk")
 
 
@@ -92,11 +112,11 @@ def create_app(session: Session, hosts: set[str]) -> Starlette:
                      "params": dict(session.params), "has_world": session.task.world is not None,
                      "questions": session.task.questions, "out_dir": str(session.out_dir),
                      "saved": sorted(p.name for p in session.out_dir.glob("*.yaml"))})
-        return JSONResponse(info)
+        return Json(info)
 
     async def check_prefs(request):
         form = await body(request, PrefsForm)
-        return JSONResponse(verdict(form, "preferences.yaml").as_dict())
+        return Json(verdict(form, "preferences.yaml").as_dict())
 
     async def save_prefs(request):
         form = await body(request, SaveRequest)
@@ -106,30 +126,30 @@ def create_app(session: Session, hosts: set[str]) -> Starlette:
         result = verdict(form, name)
         if result.ok:
             atomic_write_bytes(path, result.text.encode("utf-8"))
-        return JSONResponse(result.as_dict() | {"saved": name if result.ok else None},
+        return Json(result.as_dict() | {"saved": name if result.ok else None},
                             status_code=200 if result.ok else 422)
 
     async def start_plan(request):
         req = await body(request, PlanRequest)
         settings = PGISettings(**req.settings.model_dump())
         job = session.start_plan(req.prefs, settings)
-        return JSONResponse(job.as_dict(), status_code=202)
+        return Json(job.as_dict(), status_code=202)
 
     async def plan_status(request):
         job = session.plans.get(request.path_params["job"])
         if job is None:
             raise BadRequest("no such plan", "plan")
-        return JSONResponse(job.as_dict())
+        return Json(job.as_dict())
 
     async def start_trial(request):
         req = await body(request, TrialRequest)
         if req.world not in WORLDS:
             raise BadRequest(f"world: choose {' or '.join(WORLDS)}", "world")
         job = session.start_trial(req.plan, req.world, req.seed)
-        return JSONResponse(job.as_dict(), status_code=202)
+        return Json(job.as_dict(), status_code=202)
 
     async def trial_status(request):
-        return JSONResponse(_trial(request).as_dict())
+        return Json(_trial(request).as_dict())
 
     async def answer(request):
         job = _trial(request)
@@ -137,7 +157,7 @@ def create_app(session: Session, hosts: set[str]) -> Starlette:
         if job.user is None:
             raise BadRequest("the trial has not asked anything", "answer")
         job.user.give(req.question, req.answer)
-        return JSONResponse({"ok": True})
+        return Json({"ok": True})
 
     def _trial(request):
         job = session.trials.get(request.path_params["job"])
@@ -166,7 +186,7 @@ def create_app(session: Session, hosts: set[str]) -> Starlette:
 
 
 def _error(status: int, message: str, field: str | None = None, hint: str | None = None):
-    return JSONResponse({"error": {"message": message, "field": field, "hint": hint}},
+    return Json({"error": {"message": message, "field": field, "hint": hint}},
                         status_code=status)
 
 

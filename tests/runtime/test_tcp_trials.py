@@ -185,11 +185,11 @@ def lay_out_as_a_robot(bridge, policy, tamper=None):
     the trial expects, the way its owner would; ``tamper(specs, places)`` changes it."""
     from ipu.cli.plan_cmd import load_policy_model
     from ipu.cli.pymunk_world import scene_of
-    from ipu.cli.run_cmd import _true_state
+    from ipu.cli.run_cmd import true_state
     from ipu.compiler.world_state import WorldMap
     from ipu.hardware.tcp_arm import TcpArm
     _, _, model = load_policy_model(str(policy), None, None)
-    state = _true_state(model, HIDDEN, 0)
+    state = true_state(model, HIDDEN, 0)
     bodies = WorldMap(model.task).bodies(state)
     specs, places, settings = scene_of(model.task.world, bodies, model.task.world.unit)
     if tamper:

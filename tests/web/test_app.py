@@ -188,3 +188,21 @@ def test_plan_then_a_pymunk_trial_answering_every_question(client, out):
     assert {p.name for p in out.iterdir()} == {"p.yaml", "policy-1.json",
                                                f"trial-{trial['id']}.json",
                                                f"trial-{trial['id']}.jsonl"}
+
+
+def test_a_task_without_a_world_plans_and_runs(tmp_path, shared_cache, monkeypatch):
+    monkeypatch.setenv("IPU_CACHE_DIR", str(shared_cache))
+    session = Session(str(ROOT / "tasks" / "tiger.yaml"), ["horizon=4"], tmp_path)
+    client = TestClient(create_app(session, {"testserver"}), raise_server_exceptions=False)
+    assert client.get("/api/task").json()["has_world"] is False
+    answer = client.post("/api/trials", json={"plan": 1, "world": "pymunk"})
+    assert answer.status_code == 400
+    client.post("/api/plans", json={"settings": SMALL | {"length": 4}})
+    plan = wait(client, "/api/plans/1", lambda j: j["state"] != "running")
+    assert plan["state"] == "done" and plan["result"]["solver"] == "pgi", plan["error"]
+    refused = client.post("/api/trials", json={"plan": 1, "world": "pymunk"})
+    assert "no world: section" in error_of(refused)["message"]
+    trial = client.post("/api/trials", json={"plan": 1, "world": "model", "seed": 3}).json()
+    job = wait(client, f"/api/trials/{trial['id']}", lambda j: j["state"] != "running")
+    assert job["state"] == "done" and job["summary"]["actions"] == 4
+    assert job["scenes"] == [None] * 5

@@ -16,6 +16,8 @@ const PHASES = {
 };
 
 function number(id) { return Number($(id).value); }
+// A number for people; the server sends null for a value nobody measured.
+function shown(value, digits = 3) { return value === null || value === undefined ? "—" : value.toFixed(digits); }
 
 async function plan() {
   showMessage($("message"), null);
@@ -45,9 +47,9 @@ function showPlan(job) {
   const last = job.progress[job.progress.length - 1];
   let phase = PHASES[job.phase] || job.phase;
   if (job.phase === "planning" && last) {
-    phase = `Planning: iteration ${last.iteration} of at most ${job.iterations}, value ${last.value.toFixed(3)}`;
+    phase = `Planning: iteration ${last.iteration} of at most ${job.iterations}, value ${shown(last.value)}`;
   }
-  $("plan-phase").textContent = `${phase} (${job.elapsed.toFixed(1)} s)`;
+  $("plan-phase").textContent = `${phase} (${shown(job.elapsed, 1)} s)`;
   $("plan-progress").value = last ? last.iteration : 0;
   if (job.state === "failed") {
     $("plan-phase").textContent = "Planning failed.";
@@ -56,8 +58,8 @@ function showPlan(job) {
   if (job.state === "done") {
     const r = job.result;
     $("plan-progress").value = $("plan-progress").max;
-    $("plan-phase").textContent = `Planned in ${r.plan_s.toFixed(1)} s.`;
-    let text = `${r.solver} policy: value ${r.value.toFixed(3)} after ${r.iterations} iterations` +
+    $("plan-phase").textContent = `Planned in ${shown(r.plan_s, 1)} s.`;
+    let text = `${r.solver} policy: value ${shown(r.value)} after ${r.iterations} iterations` +
                ` (${r.converged ? "converged" : "not converged"}); saved as ${r.policy}.`;
     if (r.constraint_rate !== null) text += ` Preferences kept in ${(100 * r.constraint_rate).toFixed(1)}% of trials.`;
     for (const note of r.notes) text += ` Note: ${note}.`;
@@ -90,13 +92,18 @@ async function run() {
 }
 
 function showTrial(job) {
-  const view = sceneView(job.scenes);
   const latest = job.scenes[job.scenes.length - 1];
-  const asked = job.state === "asking" && job.question ? askedBody(job.question) : null;
-  $("tower").replaceChildren(drawScene(latest, view, { highlight: asked }));
-  $("film").replaceChildren(...job.scenes.map((scene, i) =>
-    el("figure", {}, drawScene(scene, view, { labels: false }),
-       el("figcaption", { text: i === 0 ? "start" : `after ${i}` }))));
+  if (latest) {
+    const view = sceneView(job.scenes);
+    const asked = job.state === "asking" && job.question ? askedBody(job.question) : null;
+    $("tower").replaceChildren(drawScene(latest, view, { highlight: asked }));
+    $("film").replaceChildren(...job.scenes.map((scene, i) =>
+      el("figure", {}, drawScene(scene, view, { labels: false }),
+         el("figcaption", { text: i === 0 ? "start" : `after ${i}` }))));
+  } else if (job.scenes.length) {
+    $("tower").replaceChildren(el("p", { class: "hint",
+      text: "This task has no world: section, so there is no picture of it." }));
+  }
   $("steps").tBodies[0].replaceChildren(...job.steps.map((s) =>
     el("tr", { class: s.question ? "question" : null },
        el("td", { text: s.t }), el("td", { text: s.action }),
@@ -129,7 +136,7 @@ function showOutcome(summary) {
   const what = summary.success ? "Success: the task is done" :
     summary.stopped ? `The trial stopped safely: ${summary.stopped}` : `The trial ended: ${summary.status}`;
   outcome.textContent = `${what} in ${summary.actions} actions (${summary.questions} questions asked), ` +
-    `discounted reward ${summary.discounted_reward.toFixed(2)}.`;
+    `discounted reward ${shown(summary.discounted_reward, 2)}.`;
   outcome.className = `outcome ${summary.success ? "success" : "failure"}`;
   outcome.dataset.success = summary.success;
 }
