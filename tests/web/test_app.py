@@ -175,11 +175,16 @@ def test_plan_then_a_pymunk_trial_answering_every_question(client, out):
         assert [c["place"] for c in question["choices"]] == [0.25, 0.75]   # two coin cells
         reply = client.post(f"{url}/answer", json={"question": question["id"], "answer": 9})
         assert reply.status_code == 400                    # not one of the answers
+        first = answered == 0                  # "don't know" first: the plan replans
         assert client.post(f"{url}/answer", json={"question": question["id"],
-                                                  "answer": 1}).json() == {"ok": True}
+                                                  "answer": None if first else 1}
+                           ).json() == {"ok": True}
         answered += 1
     assert job["state"] == "done", job["error"]
     assert answered >= 1 and job["summary"]["questions"] == answered
+    assert job["summary"]["unanswered"] == 1
+    unanswered = [s for s in job["steps"] if s["question"] and not s["answered"]]
+    assert len(unanswered) == 1 and unanswered[0]["observation"] == "no answer"
     assert len(job["scenes"]) == len(job["steps"]) + 1           # drawn after every step
     assert all(len(s["bodies"]) == 4 for s in job["scenes"])
     assert (out / f"trial-{trial['id']}.json").is_file()
