@@ -37,7 +37,10 @@ def check_text(task: ir.TaskIR, path: str) -> str:
     lines.append(f"  state            {s['state_size']} int32 slots, about "
                  f"10^{s['state_space_log10']:.1f} states "
                  f"(biggest factor {s['state_space_biggest_factor'] or 'none'})")
-    lines.append(f"  hidden configs   {s['hidden_configs']:,}")
+    kept = s.get("start_configs")
+    meets = f" ({kept:,} meet the start condition)" if kept is not None else \
+        " (before the start condition)" if task.start else ""
+    lines.append(f"  hidden configs   {s['hidden_configs']:,}{meets}")
     lines.append(f"  horizon          {task.horizon if task.horizon else 'none'}, "
                  f"discount {task.discount:g}, questions {task.questions}")
     lines.append(f"  constraints      {len(task.constraints)}")

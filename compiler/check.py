@@ -71,6 +71,7 @@ def check_task(spec, options: CheckOptions | None = None) -> ir.TaskIR:
     rounds, settle = declare_settle(spec, typer, actions, diag)
     default_obs = _default_observe(spec, typer, diag)
     goal, risk, rewards = _outcomes(spec, typer, diag)
+    start = _start(spec, typer, diag)
     constraints = _constraints(spec, options.prefs, typer, diag)
     properties = _properties(spec, typer, actions, diag)
     world = declare_world(spec, typer, actions, diag)
@@ -82,9 +83,10 @@ def check_task(spec, options: CheckOptions | None = None) -> ir.TaskIR:
         ground_actions=grounded, settle_rounds=rounds, settle=settle, observe=default_obs,
         goal=goal, risk=risk, reward_goal=rewards[0], reward_risk=rewards[1],
         reward_step=rewards[2], discount=discount, horizon=horizon, questions=questions,
-        constraints=constraints, world=world, properties=properties,
+        constraints=constraints, world=world, properties=properties, start=start,
         imported=tuple(getattr(spec, "_imported", ())))
     _summarize(task, sym, spec)
+    _check_start_is_possible(task, spec)
     task.warnings = diag.warnings + _warnings(task, spec)
     return task
 
@@ -221,6 +223,41 @@ def _outcomes(spec, typer: Typer, diag):
             diag.error(err)
     rewards = _rewards(spec, typer, diag)
     return goal, tuple(risks), rewards
+
+
+def _start(spec, typer: Typer, diag) -> tuple:
+    raw = spec.start if isinstance(spec.start, list) else [spec.start] if spec.start else []
+    out = []
+    for cond in raw:
+        try:
+            out.append(typer.boolean(text.expression(cond, spec.span),
+                                     Ctx("the start condition")))
+        except TaskError as err:
+            diag.error(err)
+    return tuple(out)
+
+
+# The most initial configurations the checker enumerates to prove that the start
+# conditions leave one (beyond it, sampling finds out, and says so).
+START_ENUMERATION = 20_000
+
+
+def _check_start_is_possible(task: ir.TaskIR, spec) -> None:
+    """A start condition no initial state meets is refused here, when the product of
+    the priors is small enough to walk; the count of those that meet it is kept."""
+    if not task.start or task.stats["hidden_configs"] > START_ENUMERATION:
+        return
+    from .export import initial_states
+    from .interpret import Interpreter
+    interp = Interpreter(task)
+    kept = sum(1 for s in initial_states(interp, conditioned=False) if interp.starts(list(s)))
+    task.stats["start_configs"] = kept
+    if kept == 0:
+        raise CheckError(
+            f"no initial state meets the start condition: none of the "
+            f"{task.stats['hidden_configs']:,} configurations the priors allow satisfies it",
+            task.start[0].span, "the priors give probability 0 to every state the start "
+            "condition allows; widen a prior or loosen the condition")
 
 
 def _properties(spec, typer: Typer, actions: dict, diag) -> list[ir.PropertyCheck]:

@@ -126,8 +126,10 @@ def outcomes(interp: Interpreter, s, a: int):
             stack.extend(prefix + (j,) for j in draws.options[k] if j != draws.made[k][0])
 
 
-def initial_states(interp: Interpreter) -> dict[tuple, float]:
-    """The support of the initial belief (product of the priors) with probabilities."""
+def initial_states(interp: Interpreter, conditioned: bool = True) -> dict[tuple, float]:
+    """The support of the initial belief with probabilities: the product of the
+    priors, conditioned on the task's start conditions (unless ``conditioned`` is
+    False)."""
     lay, task = interp.layout, interp.task
     support = {(): 1.0}
     for obj, prop in lay.slots:
@@ -135,7 +137,12 @@ def initial_states(interp: Interpreter) -> dict[tuple, float]:
         support = {key + (v,): q * p for key, q in support.items() for v, p in prior}
     tail = [0] * (lay.size - len(lay.slots))
     tail[lay.questions - len(lay.slots)] = task.questions
-    return {key + tuple(tail): p for key, p in support.items()}
+    states = {key + tuple(tail): p for key, p in support.items()}
+    if conditioned and task.start:
+        states = {s: p for s, p in states.items() if interp.starts(list(s))}
+        total = sum(states.values())
+        states = {s: p / total for s, p in states.items()}
+    return states
 
 
 @dataclass

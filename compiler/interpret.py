@@ -151,6 +151,11 @@ class Interpreter:
                 return False
         return True
 
+    def starts(self, s) -> bool:
+        """Whether s meets every start condition (True when the task has none)."""
+        env = self.env(s)
+        return all(bool(evaluate(c, env)) for c in self.task.start)
+
     def property_value(self, s, pre, k: int) -> bool:
         """The value of property k's formula in s, pre() reading pre."""
         return bool(evaluate(self.task.properties[k].expr, self.env(s, pre)))

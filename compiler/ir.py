@@ -418,6 +418,7 @@ class TaskIR:
     constraints: list[Constraint]
     world: WorldBinding | None = None
     properties: list[PropertyCheck] = field(default_factory=list)
+    start: tuple[Expr, ...] = ()                 # the initial belief is conditioned on these
     imported: tuple = ()                         # (path, text) of the files imported
     warnings: list = field(default_factory=list)
     stats: dict = field(default_factory=dict)

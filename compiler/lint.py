@@ -11,6 +11,34 @@ def task_warnings(task: ir.TaskIR, spec) -> list[CheckWarning]:
     out = []
     out += _unobservable_reads(task)
     out += _goal_warnings(task, spec)
+    out += _one_of_n_priors(task)
+    return out
+
+
+def _one_of_n_priors(task):
+    """Hidden bools whose priors read as "one of these n objects": each gives true
+    probability 1/n. Priors are independent, so that is not what they say: none, or
+    several, have it in most initial states, unless a start condition says otherwise."""
+    conditioned = {(t, p) for e in task.start for t, p, _ in _props(e, task)}
+    out = []
+    for decl in task.types.values():
+        objects = task.objects_of(decl.name)
+        n = len(objects)
+        for prop in decl.props:
+            if n < 2 or prop.ty.kind != "bool" or prop.observability == "observable" \
+                    or (decl.name, prop.name) in conditioned:
+                continue
+            chances = [dict(o.priors.get(prop.name, ())).get(1, 0.0) for o in objects]
+            if not all(abs(p - 1 / n) < 1e-9 for p in chances):
+                continue
+            one = n * (1 / n) * (1 - 1 / n) ** (n - 1)
+            var = decl.name[0]
+            out.append(CheckWarning(
+                f"every {decl.name} has '{prop.name}' with probability 1/{n}, as if exactly "
+                f"one of the {n} had it, but priors are independent: in "
+                f"{100 * (1 - one):.0f}% of initial states none or several have it",
+                prop.span, f"if exactly one has it, add `start: count({var}.{prop.name} for "
+                f"{var} in {decl.name}) == 1` (docs/language.md, 'Start conditions')"))
     return out
 
 

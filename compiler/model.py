@@ -26,6 +26,7 @@ from . import ir
 from .cache import Entry, canonical, cache_root, scratch_root, task_hash
 from .codegen import Fault, generate, prior_tables
 from .layout import STATUS_NAMES, Layout, build_layout
+from .start import conditioned_sample
 from .observations import Alphabet, build_alphabet, symbol_names
 
 PRIOR_TOLERANCE = 1e-6
@@ -246,11 +247,25 @@ class Model:
         return rng.random((n, self.n_uniforms if width is None else width))
 
     def sample_initial(self, n: int, seed: int) -> np.ndarray:
-        """n particles of the initial belief, int32[n, state_size]."""
-        u = self.uniforms(n, seed, len(self.layout.slots))
-        out = np.zeros((n, self.state_size), np.int32)
-        self.kernels.sample_many(out, u, self.prior_values, self.prior_cum, self.prior_len)
+        """n particles of the initial belief, int32[n, state_size]: the priors,
+        conditioned on the task's start conditions."""
+        return conditioned_sample(n, seed, len(self.layout.slots), self._sample,
+                                  self._starts_many, self.task)
+
+    def _sample(self, u) -> np.ndarray:
+        out = np.zeros((u.shape[0], self.state_size), np.int32)
+        self.kernels.sample_many(out, np.ascontiguousarray(u), self.prior_values,
+                                 self.prior_cum, self.prior_len)
         return out
+
+    def _starts_many(self, states) -> np.ndarray:
+        ok = np.zeros(states.shape[0], np.bool_)
+        self.kernels.starts_many(np.ascontiguousarray(states, np.int32), ok)
+        return ok
+
+    def starts(self, s) -> bool:
+        """Whether s meets the start conditions (always, for a task without any)."""
+        return not self.task.start or bool(self.kernels.starts(np.asarray(s, np.int32)))
 
     def step_batch(self, states, a, u):
         """Step every particle with action a (an int, or one per particle).

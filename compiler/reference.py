@@ -13,6 +13,7 @@ import numpy as np
 from . import ir
 from .interpret import Interpreter
 from .observations import symbol_names
+from .start import conditioned_sample
 
 
 def prior_tables(task: ir.TaskIR, layout):
@@ -57,8 +58,16 @@ class ReferenceModel:
         return prior_tables(self.task, self.layout)
 
     def sample_initial(self, n: int, seed: int) -> np.ndarray:
-        u = np.random.Generator(np.random.PCG64(seed)).random((n, len(self.layout.slots)))
-        return np.array([self.interp.sample_initial(row) for row in u], np.int32)
+        def sample(u):
+            return np.array([self.interp.sample_initial(row) for row in u],
+                            np.int32).reshape(len(u), self.state_size)
+
+        def holds(states):
+            return np.array([self.starts(s) for s in states], np.bool_)
+        return conditioned_sample(n, seed, len(self.layout.slots), sample, holds, self.task)
+
+    def starts(self, s) -> bool:
+        return self.interp.starts(list(map(int, s)))
 
     def _step(self, s, a, out, u):
         r = self.interp.step(list(map(int, s)), int(a), u)

@@ -24,6 +24,7 @@ def task_markdown(spec: TaskSpec, source: str) -> str:
     parts += _enums(spec)
     parts += _types(spec)
     parts += _objects(spec)
+    parts += _start(spec)
     parts += _derived(spec)
     parts += _actions(spec)
     parts += _settle(spec)
@@ -140,6 +141,16 @@ def _objects(spec: TaskSpec) -> list[str]:
                      _code(obj.if_ if obj.if_ is not None else ""), values, _prose(obj.doc)])
     return ["## Objects", _table(["object", "type", "count", "only if", "values", "meaning"],
                                  rows)]
+
+
+def _start(spec: TaskSpec) -> list[str]:
+    conditions = spec.start if isinstance(spec.start, list) else [spec.start]
+    conditions = [c for c in conditions if c is not None and c != []]
+    if not conditions:
+        return []
+    return ["## Start", "The initial state meets every condition below: the priors of the "
+            "hidden values are conditioned on them (a joint prior).",
+            "\n".join(f"- {_code(c)}" for c in conditions)]
 
 
 def _inline(value) -> str:

@@ -697,6 +697,9 @@ class TaskSpec(Spec):
     settle: SettleSpec | None = None
     observe: Observations = {}
     """Default observation channels."""
+    start: _one_or_many(Cond) = []
+    """Conditions on the initial state: the priors are conditioned on them (a joint
+    prior, e.g. exactly one cup hides the ball)."""
     goal: Cond | None = None
     risk: _one_or_many(Cond) = []
     reward: RewardSpec | None = None

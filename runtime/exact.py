@@ -53,8 +53,11 @@ def slot_choices(prior_values, prior_cum, prior_len) -> list[list[tuple[int, flo
     return choices
 
 
-def initial_support(prior_values, prior_cum, prior_len, template) -> list[tuple[np.ndarray, float]]:
-    """Every initial state with positive probability, from the Model's prior tables."""
+def initial_support(prior_values, prior_cum, prior_len, template,
+                    starts=None) -> list[tuple[np.ndarray, float]]:
+    """Every initial state with positive probability, from the Model's prior tables;
+    with ``starts`` (a Model's), only those meeting the start conditions, their
+    probabilities renormalised."""
     out = []
     for combo in itertools.product(*slot_choices(prior_values, prior_cum, prior_len)):
         s = template.copy()
@@ -62,7 +65,11 @@ def initial_support(prior_values, prior_cum, prior_len, template) -> list[tuple[
         for slot, (v, q) in enumerate(combo):
             s[slot] = v
             p *= q
-        out.append((s, p))
+        if starts is None or starts(s):
+            out.append((s, p))
+    if starts is not None:
+        total = sum(p for _, p in out)
+        out = [(s, p / total) for s, p in out]
     return out
 
 
@@ -81,7 +88,8 @@ class ExactSolver:
         self._out = np.empty(model.state_size, np.int32)
 
     def solve(self) -> ExactResult:
-        support = initial_support(*self.m.prior_tables(), self.m.sample_initial(1, 0)[0])
+        support = initial_support(*self.m.prior_tables(), self.m.sample_initial(1, 0)[0],
+                                  self.m.starts)
         total = sum(p for _, p in support)
         belief = tuple(sorted((s.tobytes(), p / total) for s, p in support))
         value = self.value(belief)

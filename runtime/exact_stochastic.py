@@ -56,7 +56,8 @@ class StochasticExactSolver:
         self.memo: dict = {}        # key -> (value, action, {obs: child key}, {obs: P}, key)
 
     def solve(self) -> ExactResult:
-        support = initial_support(*self.m.prior_tables(), self.m.sample_initial(1, 0)[0])
+        support = initial_support(*self.m.prior_tables(), self.m.sample_initial(1, 0)[0],
+                                  self.m.starts)
         _, root, belief = _belief({s.tobytes(): p for s, p in support})
         # Two frames per time step; Python 3.11 keeps them off the C stack.
         depth = 2 * min(self.m.horizon, self.max_beliefs) + 100

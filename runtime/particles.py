@@ -26,7 +26,8 @@ def initial_particles(model, n: int, seed: int, exact: bool = True):
     """
     size = support_size(model) if exact else n + 1
     if size <= n:
-        support = initial_support(*model.prior_tables(), model.sample_initial(1, seed)[0])
+        support = initial_support(*model.prior_tables(), model.sample_initial(1, seed)[0],
+                                  model.starts)
         states = np.array([s for s, _ in support], np.int32)
         weights = np.array([p for _, p in support])
         weights = weights / weights.sum()
