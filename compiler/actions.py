@@ -12,7 +12,7 @@ from . import ir, text
 from .declare import head_name, param_type
 from .effects import EffectTyper, check_probabilities, effect_ctx
 from .errors import CheckError, Diagnostics, DomainError, TypeMismatchError, UnknownNameError
-from .typecheck import Ctx, Typer, a_type, suggest
+from .typecheck import Ctx, Typer, a_type, hidden_read, suggest
 from .types import BOOL, FLOAT, INT, Ty
 
 
@@ -109,16 +109,24 @@ def _number(value, typer, ctx, span, where):
 
 
 def _oracle(body, typer: Typer, ctx, name, span) -> ir.Oracle:
+    """``oracle: obj.prop`` asks for the property's value; any other condition is a
+    yes/no question about it ("is the ball under cup c?")."""
     node = text.expression(body.oracle, span)
-    if not isinstance(node, ast.Attr):
-        raise CheckError(f"the oracle of {name} must name one property: obj.prop", node.span)
-    target = EffectTyper(typer)._unfolded(node, ctx)
-    decl = typer.sym.types[target.type_name].prop(target.prop)
-    if decl.observability == "observable":
-        raise CheckError(f"the oracle of {name} asks for '{target.prop}', which the robot can "
-                         "already see", node.span,
-                         f"'{target.prop}' is observable; oracle questions are for hidden or "
-                         "unobservable properties")
+    if isinstance(node, ast.Attr):
+        target = EffectTyper(typer)._unfolded(node, ctx)
+        decl = typer.sym.types[target.type_name].prop(target.prop)
+        if decl.observability == "observable":
+            raise CheckError(f"the oracle of {name} asks for '{target.prop}', which the robot "
+                             "can already see", node.span,
+                             f"'{target.prop}' is observable; oracle questions are for hidden "
+                             "or unobservable properties")
+    else:
+        target = typer.boolean(node, replace(ctx, where=f"the question of {name}"))
+        if hidden_read(target, typer.sym) is None:
+            raise CheckError(f"the question of {name} reads nothing hidden, so the robot "
+                             "can already tell the answer", node.span,
+                             "a yes/no question is about a hidden or unobservable property, "
+                             "e.g. `oracle: ball.under == c.id`")
     rel = _probability(body.reliability, typer, span, "reliability")
     avail = _probability(body.availability, typer, span, "availability")
     if avail is not None and avail.value == 1.0:

@@ -22,7 +22,7 @@ from .ground import (MAX_GROUND_ACTIONS, MAX_STATE_SLOTS, ground_actions, hidden
 from .objects import build_objects, resolve_domains
 from .observations import build_alphabet
 from .lint import task_warnings
-from .typecheck import Ctx, Symbols, Typer, children, properties_hint, suggest
+from .typecheck import Ctx, Symbols, Typer, children, hidden_read, properties_hint, suggest
 from .world import declare_world
 from .types import BOOL, FLOAT, INT, obj
 
@@ -440,29 +440,13 @@ def _check_legality_is_seen(actions, sym, diag) -> None:
     """A precondition the robot cannot evaluate is a model no robot can follow: the
     executor must know which actions it may take."""
     for schema in actions.values():
-        hidden = _hidden_read(schema.when, sym) if schema.when is not None else None
+        hidden = hidden_read(schema.when, sym) if schema.when is not None else None
         if hidden is not None:
             diag.error(CheckError(
                 f"the precondition of {schema.name} reads {hidden.prop}, a hidden property: "
                 "the robot cannot know whether the action is legal", hidden.span,
                 "a precondition may read only what the robot sees; put the hidden part in "
                 "the effects (`if ...`) or make the property observable"))
-
-
-def _hidden_read(expr, sym):
-    """The first read of a hidden or unobservable property in expr (derived bodies
-    included), or None."""
-    if isinstance(expr, ir.Prop) and expr.state:
-        if sym.types[expr.type_name].prop(expr.prop).observability != "observable":
-            return expr
-    if isinstance(expr, ir.Call):
-        inner = _hidden_read(sym.derived[expr.name].body, sym)
-        return None if inner is None else replace(inner, span=expr.span)
-    for c in children(expr):
-        found = _hidden_read(c, sym)
-        if found is not None:
-            return found
-    return None
 
 
 def _reads_dynamic(expr, sym) -> bool:

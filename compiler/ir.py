@@ -284,7 +284,7 @@ class Channel:
 
 @dataclass(frozen=True)
 class Oracle:
-    target: Prop
+    target: Expr                       # a Prop (asks its value) or a condition (yes/no)
     reliability: Expr | None
     availability: Expr | None
 

@@ -65,6 +65,9 @@ class Alphabet:
 
 def oracle_channel(oracle: ir.Oracle, task: ir.TaskIR) -> ir.Channel:
     t = oracle.target
+    if not isinstance(t, ir.Prop):        # a yes/no question about a condition
+        return ir.Channel("answer", t.ty, t, (0, 1), t.span,
+                          availability=oracle.availability)
     doms = [o.domains[t.prop] for o in task.objects if o.type_name == t.type_name]
     lo, hi = min(d[0] for d in doms), max(d[1] for d in doms)
     return ir.Channel(f"answer {t.prop}", t.ty, t, tuple(range(lo, hi + 1)), t.span,
@@ -87,7 +90,9 @@ def build_alphabet(task: ir.TaskIR) -> Alphabet:
 def _channels(schema: ir.ActionSchema, task: ir.TaskIR):
     if schema.oracle is not None:
         t = schema.oracle.target
-        return f"answer {t.type_name}.{t.prop}", (oracle_channel(schema.oracle, task),)
+        key = f"answer {t.type_name}.{t.prop}" if isinstance(t, ir.Prop) else \
+            f"answer yes/no{' or none' if schema.oracle.availability is not None else ''}"
+        return key, (oracle_channel(schema.oracle, task),)
     chans = schema.observe if schema.observe is not None else task.observe
     # Actions whose channels have the same names and values share their symbols, so
     # `fallen=2` after a placement and after a store is one observation.

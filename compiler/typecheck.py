@@ -744,3 +744,19 @@ def children(x):
             yield from (v for v in (c.lo, c.hi) if v is not None)
         else:
             yield c
+
+
+def hidden_read(expr, sym):
+    """The first read of a hidden or unobservable property in expr (derived bodies
+    included), or None."""
+    if isinstance(expr, ir.Prop) and expr.state:
+        if sym.types[expr.type_name].prop(expr.prop).observability != "observable":
+            return expr
+    if isinstance(expr, ir.Call):
+        inner = hidden_read(sym.derived[expr.name].body, sym)
+        return None if inner is None else replace(inner, span=expr.span)
+    for c in children(expr):
+        found = hidden_read(c, sym)
+        if found is not None:
+            return found
+    return None

@@ -75,11 +75,16 @@ class TerminalUser:
 
 
 def question_text(model, action: int) -> str:
-    """'what is the coin of unknown_1?' for an oracle on an argument's property, else
-    the action's name."""
+    """'what is the coin of unknown_1?' for an oracle on an argument's property; for a
+    yes/no question its doc (or its name) and the action; else the action's name."""
     target = _target(model, action)
     if target is None:
-        return model.describe_action(action)
+        schema = model.task.actions[model.task.ground_actions[int(action)].schema]
+        name = model.describe_action(action)
+        if schema.oracle is not None and not hasattr(schema.oracle.target, "prop"):
+            doc = " ".join(schema.doc.split()).rstrip("?")
+            return f"{doc}? ({name}; yes or no)" if doc else f"{name}: yes or no?"
+        return name
     obj, prop = target
     return f"what is the {prop} of {model.task.objects[obj].name}?"
 
