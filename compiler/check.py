@@ -53,6 +53,7 @@ def check_task(spec, options: CheckOptions | None = None) -> ir.TaskIR:
     types, drafts = declare_types(spec, enums, diag)
     diag.raise_if_any()
     sym = Symbols(params, enums, types)
+    sym.distributions = dict(spec.distributions)
     typer = Typer(sym)
     _check_requires(spec, typer, diag)
     diag.raise_if_any()

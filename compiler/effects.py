@@ -8,8 +8,8 @@ from dataclasses import replace
 from ipu.dsl import ast
 
 from . import ir, text
-from .errors import CheckError, DomainError, EffectError, TypeMismatchError
-from .typecheck import Ctx, Typer, a_type
+from .errors import CheckError, DomainError, EffectError, TypeMismatchError, UnknownNameError
+from .typecheck import Ctx, Typer, a_type, suggest
 from .types import FLOAT, INT
 
 
@@ -102,15 +102,33 @@ class EffectTyper:
 
     def visit_Resample(self, n, ctx):
         target = self.target(n.target, ctx)
-        if n.dist is None:
+        dist, what, where = n.dist, f"'{target.prop} ~ {{...}}'", n.span
+        if n.named is not None:
+            dist, where = self._named(n.named)
+            what = f"distribution '{n.named.id}'"
+        if dist is None:
             return ir.Resample(n.span, target, None)
         pairs = []
-        for value, prob in n.dist:
+        for value, prob in dist:
             v = self.typer.constant(value, ctx, target.ty, f"a value of '{target.prop}'")
             self._check_constant(target, ir.Const(target.ty, None, int(v)), value.span)
             pairs.append((int(v), self.typer.expr(prob, ctx, FLOAT, "a probability")))
-        check_probabilities([p for _, p in pairs], f"'{target.prop} ~ {{...}}'", n.span)
+        check_probabilities([p for _, p in pairs], what, where)
         return ir.Resample(n.span, target, tuple(pairs))
+
+    def _named(self, name):
+        """The (value, probability) expressions of a distribution of `distributions:`
+        (typed where it is drawn, as if written there) and the table's place."""
+        table = self.typer.sym.distributions
+        if name.id not in table:
+            raise UnknownNameError(f"no distribution named '{name.id}'", name.span,
+                                   suggest(name.id, table) or
+                                   "declare it under distributions: {NAME: {value: "
+                                   "probability, ...}}, or write `~ uniform` or `~ {...}`")
+        key = next(k for k in table if k == name.id)
+        where = text.span_of(key, name.span)
+        return tuple((text.expression(v, where), text.expression(p, where))
+                     for v, p in table[name.id].items()), where
 
     def visit_Every(self, n, ctx):
         return self._every(n.var, n.source, n.cond, n.body, ctx, n.span)

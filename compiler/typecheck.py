@@ -64,6 +64,7 @@ class Symbols:
         self.by_name: dict[str, ir.ObjectDecl] = {}
         self.derived_sigs: dict[str, DerivedSig] = {}
         self.derived: dict[str, ir.Derived] = {}
+        self.distributions: dict = {}            # name -> {value text: probability text}
         self.horizon: int | None = None
         self.objects_ready = False         # derived expressions need every object
         self.broken: set[str] = set()          # declarations that failed (no cascades)

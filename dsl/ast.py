@@ -173,11 +173,13 @@ class Assign:
 
 @dataclass(frozen=True)
 class Resample:
-    """``target ~ uniform`` (``dist`` is None) or ``target ~ {value: prob, ...}``."""
+    """``target ~ uniform`` (``dist`` is None), ``target ~ {value: prob, ...}``, or
+    ``target ~ NAME``, a distribution of the task's ``distributions:`` (``named``)."""
 
     target: Attr | Name
     dist: tuple[tuple[Expr, Expr], ...] | None
     span: Span = field(kw_only=True)
+    named: Name | None = field(default=None, kw_only=True)
 
 
 @dataclass(frozen=True)

@@ -26,6 +26,7 @@ def task_markdown(spec: TaskSpec, source: str) -> str:
     parts += _objects(spec)
     parts += _start(spec)
     parts += _derived(spec)
+    parts += _distributions(spec)
     parts += _actions(spec)
     parts += _settle(spec)
     parts += _default_observations(spec)
@@ -151,6 +152,14 @@ def _start(spec: TaskSpec) -> list[str]:
     return ["## Start", "The initial state meets every condition below: the priors of the "
             "hidden values are conditioned on them (a joint prior).",
             "\n".join(f"- {_code(c)}" for c in conditions)]
+
+
+def _distributions(spec: TaskSpec) -> list[str]:
+    if not spec.distributions:
+        return []
+    rows = [[f"`{name}`", _code(_inline(table))] for name, table in spec.distributions.items()]
+    return ["## Distributions", "Drawn by name in effects (`x ~ NAME`).",
+            _table(["name", "value: probability"], rows)]
 
 
 def _inline(value) -> str:

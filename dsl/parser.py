@@ -349,6 +349,10 @@ class _Builder(Transformer):
     def resample_uniform(self, meta, target):
         return ast.Resample(self._target(target, "~"), None, span=self._span(meta))
 
+    def resample_named(self, meta, target, name):
+        named = ast.Name(str(name), span=self._tok(name))
+        return ast.Resample(self._target(target, "~"), None, span=self._span(meta), named=named)
+
     def resample(self, meta, target, *outcomes):
         return ast.Resample(self._target(target, "~"), outcomes, span=self._span(meta))
 

@@ -697,6 +697,8 @@ class TaskSpec(Spec):
     settle: SettleSpec | None = None
     observe: Observations = {}
     """Default observation channels."""
+    distributions: dict[Name, dict[Str, NumExpr]] = {}
+    """Named distributions {value: probability}, drawn by `x ~ NAME` in effects."""
     start: _one_or_many(Cond) = []
     """Conditions on the initial state: the priors are conditioned on them (a joint
     prior, e.g. exactly one cup hides the ball)."""
