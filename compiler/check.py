@@ -74,7 +74,7 @@ def check_task(spec, options: CheckOptions | None = None) -> ir.TaskIR:
     goal, risk, rewards = _outcomes(spec, typer, diag)
     start = _start(spec, typer, diag)
     constraints = _constraints(spec, options.prefs, typer, diag)
-    properties = _properties(spec, typer, actions, diag)
+    properties = _properties(spec, typer, actions, default_obs, diag)
     world = declare_world(spec, typer, actions, diag)
     diag.raise_if_any()
     grounded = ground_actions(actions, sym, options.max_actions)
@@ -261,14 +261,19 @@ def _check_start_is_possible(task: ir.TaskIR, spec) -> None:
             "condition allows; widen a prior or loosen the condition")
 
 
-def _properties(spec, typer: Typer, actions: dict, diag) -> list[ir.PropertyCheck]:
+def _properties(spec, typer: Typer, actions: dict, default_obs, diag) -> list[ir.PropertyCheck]:
     out = []
     for name, prop in spec.properties.items():
         raw, ctx, action, expr = prop.formula, Ctx(f"property '{name}'", pre=True), None, None
+        observed = ()
         try:
             if prop.action is not None:
                 action = _property_action(prop.action, actions, prop.kind)
-                ctx = replace(ctx, vars={var.name: var for var, _ in action.params})
+                names = {var.name: var for var, _ in action.params}
+                if prop.kind == "after":
+                    observed = _observed_vars(action, default_obs, names, typer)
+                    names |= {v.name: v for v in observed if v is not None}
+                ctx = replace(ctx, vars=names)
             if raw is not None:
                 expr = typer.boolean(text.expression(raw, spec.span), ctx)
         except TaskError as err:
@@ -277,8 +282,19 @@ def _properties(spec, typer: Typer, actions: dict, diag) -> list[ir.PropertyChec
         where = raw if raw is not None else prop.action
         out.append(ir.PropertyCheck(str(name), prop.kind, expr, str(prop.doc or ""),
                                     text.span_of(where, spec.span),
-                                    action.name if action else None))
+                                    action.name if action else None, observed))
     return out
+
+
+def _observed_vars(action, default_obs, taken: dict, typer: Typer) -> tuple:
+    """The action's observation channels as variables of an `after` property (each
+    bound to the value seen; None for a channel it cannot name: an oracle's answer, a
+    name the action's parameters already use)."""
+    if action.oracle is not None:
+        return ()
+    chans = action.observe if action.observe is not None else default_obs
+    return tuple(typer.sym.new_var(c.name, c.ty, c.span)
+                 if c.name.isidentifier() and c.name not in taken else None for c in chans)
 
 
 def _property_action(name, actions: dict, kind: str):

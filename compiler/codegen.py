@@ -34,7 +34,7 @@ from .layout import Layout, build_layout
 from .observations import Alphabet, build_alphabet, oracle_channel
 from .types import FLOAT, INT
 
-CODEGEN_VERSION = "3"          # bump whenever the generated code changes (cache key)
+CODEGEN_VERSION = "4"          # bump whenever the generated code changes (cache key)
 INT32 = (-(2 ** 31), 2 ** 31 - 1)
 INT64 = (-(2 ** 63), 2 ** 63 - 1)
 MAX_LOOP = 10_000_000          # iterations of one aggregate or `every` loop nest
@@ -1037,10 +1037,28 @@ class Codegen:
             body += [f"# {self.where(prop.span, 'property ' + prop.name)} (after "
                      f"{prop.action})", f"if k == {k}:",
                      f"    if sid != {sid_of[prop.action]}:", "        return True"]
-            body += indent(self.bind_args(schema) + [f"return {test}"])
+            body += indent(self.bind_args(schema) + self.bind_observed(prop, schema) +
+                           [f"return {test}"])
         body.append("return True")
-        return self._fault_kernel("after_value", ["pre", "a", "s", "k"], body, faults, "s",
-                                  K_AFTER_DOC, "False")
+        return self._fault_kernel("after_value", ["pre", "a", "s", "o", "k"], body, faults,
+                                  "s", K_AFTER_DOC, "False")
+
+    def bind_observed(self, prop, schema) -> list[str]:
+        """Lines binding an `after` property's channel variables to the values that the
+        observation o encodes (mixed radix, last channel fastest); a channel that gave
+        no answer makes the property hold."""
+        if not any(v is not None for v in prop.observed):
+            return []
+        sig = self.alphabet.signature_of(schema.name)
+        lines = [f"code = o - {sig.offset}"]
+        for var, chan, radix in reversed(list(zip(prop.observed, sig.channels, sig.radices))):
+            lines.append(f"i = code % {radix}")
+            lines.append(f"code = code // {radix}")
+            if var is None:
+                continue
+            lines += [f"if i >= {len(chan.values)}:", "    return True",
+                      f"{var_name(var)} = {_values_lookup(chan)}[i]"]
+        return lines
 
     def _predicate_kernel(self, name, params, body, faults, doc) -> str:
         return self._fault_kernel(name, params, body, faults, "s", doc, "False")
@@ -1263,6 +1281,13 @@ _FUNC_FAULTS = {
 }
 
 
+def _values_lookup(chan) -> str:
+    """A channel's values as a literal tuple (bools as bools)."""
+    if chan.ty.kind == "bool":
+        return "(" + ", ".join("True" if v else "False" for v in chan.values) + ",)"
+    return "(" + ", ".join(str(int(v)) for v in chan.values) + ",)"
+
+
 K_START_DOC = """starts(s): whether s meets every start condition (the initial belief is the product
 of the priors conditioned on them); False when one faults."""
 
@@ -1271,9 +1296,9 @@ the order of the file) in state s, pre() reading pre, the state before the last 
 (s itself in an initial state); False when it faults."""
 
 
-K_AFTER_DOC = """after_value(pre, a, s, k): whether the step pre --a--> s keeps property k,
-an `after` property of one action (its parameters bound to a's arguments); True for
-steps of other actions, False when it faults."""
+K_AFTER_DOC = """after_value(pre, a, s, o, k): whether the step pre --a--> s, observing o, keeps
+property k, an `after` property of one action (its parameters bound to a's arguments, its
+channels to the values o encodes); True for steps of other actions, False when it faults."""
 
 
 def _kernel(name, params, body, doc) -> str:

@@ -160,13 +160,22 @@ class Interpreter:
         """The value of property k's formula in s, pre() reading pre."""
         return bool(evaluate(self.task.properties[k].expr, self.env(s, pre)))
 
-    def after_value(self, pre, a: int, s, k: int) -> bool:
-        """Whether the step pre --a--> s keeps `after` property k (True for steps of
-        other actions)."""
+    def after_value(self, pre, a: int, s, o: int, k: int) -> bool:
+        """Whether the step pre --a--> s, observing o, keeps `after` property k (True
+        for steps of other actions, and when a channel it reads gave no answer)."""
         prop, action = self.task.properties[k], self.task.ground_actions[a]
         if action.schema != prop.action:
             return True
-        return bool(evaluate(prop.expr, self.bind_args(self.env(s, pre), action)))
+        env = self.bind_args(self.env(s, pre), action)
+        if prop.observed:
+            sig = self.alphabet.signature_of(action.schema)
+            for var, chan, i in zip(prop.observed, sig.channels, sig.decode(o)):
+                if var is None:
+                    continue
+                if i >= len(chan.values):
+                    return True
+                env = env.bind(var, chan.values[i])
+        return bool(evaluate(prop.expr, env))
 
     def step(self, s, a: int, u) -> StepResult:
         action = self.task.ground_actions[a]

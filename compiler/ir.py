@@ -342,6 +342,7 @@ class PropertyCheck:
     doc: str
     span: Span | None
     action: str | None = None  # after, deterministic, stochastic: the action schema
+    observed: tuple = ()       # after: per channel of the action, the Var it binds (or None)
 
 
 @dataclass(frozen=True)

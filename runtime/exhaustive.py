@@ -20,10 +20,10 @@ def exhaust(model, limit: int) -> Report:
         if prop.kind in OUTCOME_KINDS:
             outcomes.append(graph.outcomes_of(prop))
             continue
-        hit = next((edge for edge in graph.edges if broken_at(model, n, *graph.visit(edge))),
-                   None)
+        hit = next(((edge, o) for edge in graph.edges for o in graph.observations(edge)
+                    if broken_at(model, n, *graph.visit(edge), o)), None)
         holds = hit is not None if prop.kind == "reachable" else hit is None
-        trace = None if hit is None else graph.path_to(hit)
+        trace = None if hit is None else graph.path_to(*hit)
         note = "" if holds or prop.kind != "reachable" else "no reachable state satisfies it"
         outcomes.append(Outcome(prop.name, prop.kind, holds, prop.span, trace, note))
     return Report(outcomes, graph.count, 0, True)
@@ -86,8 +86,14 @@ class ReachableStates:
         a, i, j = edge
         return self.states[j], self.states[i], -1 if a is None else a
 
-    def path_to(self, edge) -> Trace:
-        """A shortest walk from an initial state through ``edge``."""
+    def observations(self, edge) -> list[int]:
+        """The observations a transition can give (-1 alone for an initial state)."""
+        a, _, j = edge
+        return [-1] if a is None else [int(o) for o in np.flatnonzero(self.flat.O[a, j] > 0)]
+
+    def path_to(self, edge, seen: int | None = None) -> Trace:
+        """A shortest walk from an initial state through ``edge`` (observing ``seen`` on
+        it, when given; else its likeliest observation)."""
         action, i, j = edge
         hops = [] if action is None else [(action, j)]
         node = i
@@ -97,6 +103,8 @@ class ReachableStates:
             node = before
         hops.reverse()
         steps = [Step(a, self._likeliest_obs(a, to), self.states[to]) for a, to in hops]
+        if steps and seen is not None and seen >= 0:
+            steps[-1] = Step(steps[-1].action, seen, steps[-1].state)
         return Trace(self.states[node], steps)
 
     def _likeliest_obs(self, a: int, to: int) -> int:

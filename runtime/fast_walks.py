@@ -24,14 +24,14 @@ ACTION_DRAW = 1_000_003               # the draw index that picks a walk's actio
 
 
 @njit(cache=True)
-def _decide(props, s, pre, a, kinds, first, w):
-    """Record walk w for the properties the state s (from pre by action a; -1 for an
-    initial state) decides first."""
+def _decide(props, s, pre, a, o, kinds, first, w):
+    """Record walk w for the properties the state s (from pre by action a observing o;
+    a = -1 for an initial state) decides first."""
     for k in range(kinds.shape[0]):
         if first[k] >= 0 or kinds[k] > AFTER:
             continue
         if kinds[k] == AFTER:
-            broken = a >= 0 and not after_value(props, pre, a, s, k)
+            broken = a >= 0 and not after_value(props, pre, a, s, o, k)
         else:
             broken = property_value(props, s, pre, k) != (kinds[k] == INVARIANT)
         if broken:
@@ -88,9 +88,9 @@ def random_walks(kernels, props, S0, n_actions, kinds, max_steps, seed, n_u):
         s[:] = S0[w]
         pre[:] = s
         visited += 1
-        _decide(props, s, pre, -1, kinds, first, w)
+        _decide(props, s, pre, -1, -1, kinds, first, w)
         for k in range(max_steps):
-            a, _, status = _walk_step(kernels, s, out, options, u, seed, w, k)
+            a, obs, status = _walk_step(kernels, s, out, options, u, seed, w, k)
             if a < 0:
                 break
             if status < 0:
@@ -98,7 +98,7 @@ def random_walks(kernels, props, S0, n_actions, kinds, max_steps, seed, n_u):
             pre[:] = s
             s[:] = out
             visited += 1
-            _decide(props, s, pre, a, kinds, first, w)
+            _decide(props, s, pre, a, obs, kinds, first, w)
             if status != 0:
                 break
     return first, visited, -1

@@ -88,7 +88,8 @@ def obs_likelihood(kernels, s, a, s_next, o):
 
 
 PROPERTY_SIGNATURES = {"property_value": types.boolean(_state, _state, types.int64),
-                       "after_value": types.boolean(_state, types.int64, _state, types.int64)}
+                       "after_value": types.boolean(_state, types.int64, _state, types.int64,
+                                                    types.int64)}
 _as_property = _function_maker(PROPERTY_SIGNATURES["property_value"])
 _as_after = _function_maker(PROPERTY_SIGNATURES["after_value"])
 
@@ -100,9 +101,9 @@ def property_value(table, s, pre, k):
 
 
 @njit(cache=True)
-def after_value(table, pre, a, s, k):
+def after_value(table, pre, a, s, o, k):
     """The task's after_value kernel through a table from ``property_table``."""
-    return _as_after(table[2], table[3])(pre, a, s, k)
+    return _as_after(table[2], table[3])(pre, a, s, o, k)
 
 
 class KernelSignatureError(TypeError):

@@ -11,7 +11,7 @@ number and breadth-first, shortest counterexamples (runtime/exhaustive.py).
 
 Properties (compiler/ir.PropertyCheck): ``invariant``, ``never`` and ``reachable`` are
 evaluated by the kernel ``property_value(s, pre, k)``, with pre the state before the
-last action; ``after`` by ``after_value(pre, a, s, k)`` on every step of its action;
+last action; ``after`` by ``after_value(pre, a, s, o, k)`` on every step of its action;
 ``deterministic`` and ``stochastic`` by taking the action's steps again with other
 random numbers (``two_outcomes``), or from the flat model's outcomes.
 """
@@ -66,12 +66,12 @@ class Report:
                 and not self.engine_mismatches)
 
 
-def broken_at(model, k: int, s, pre, a: int = -1) -> bool:
-    """Whether state s, reached from pre by action a (-1: s is an initial state), breaks
-    property k, or for a reachable one, meets it."""
+def broken_at(model, k: int, s, pre, a: int = -1, o: int = -1) -> bool:
+    """Whether state s, reached from pre by action a observing o (a = -1: s is an
+    initial state), breaks property k, or for a reachable one, meets it."""
     kind = model.task.properties[k].kind
     if kind == "after":
-        return a >= 0 and not model.kernels.after_value(pre, a, s, k)
+        return a >= 0 and not model.kernels.after_value(pre, a, s, o, k)
     return bool(model.kernels.property_value(s, pre, k)) != (kind == "invariant")
 
 
@@ -116,12 +116,12 @@ class Walker:
 
 
 def visits(trace: Trace):
-    """(state, pre, action) of every state of a trace, the initial one first (action
-    -1)."""
-    yield trace.initial, trace.initial, -1
+    """(state, pre, action, observation) of every state of a trace, the initial one
+    first (action and observation -1)."""
+    yield trace.initial, trace.initial, -1, -1
     pre = trace.initial
     for step in trace.steps:
-        yield step.state, pre, step.action
+        yield step.state, pre, step.action, step.obs
         pre = step.state
 
 
@@ -277,7 +277,7 @@ def _outcomes_by_walks(model, walker, prop, walks: int, seed: int, max_steps: in
     draw, steps = random.Random(seed), 0
     for _ in range(walks):
         trace = walker.play(random_walk(draw, max_steps))
-        for i, (_, pre, a) in enumerate(visits(trace)):
+        for i, (_, pre, a, _) in enumerate(visits(trace)):
             if a < 0 or model.task.ground_actions[a].schema != prop.action:
                 continue
             steps += 1

@@ -402,6 +402,12 @@ properties:
     doc: After store(b), box b is in storage, and so is every box that stood above it.
     after: store
     holds: b.level == -1 and all(u.level == -1 for u in box if pre(u.level) > pre(b.level))
+  fallen_within_the_tower:
+    doc: >
+      A placement never reports more fallen boxes than could fall: those that stood on
+      the tower above the foundation, and the placed box itself.
+    after: place
+    holds: fallen <= count(u for u in box if pre(u.level) >= 1) + 1
   placing_has_one_outcome:
     doc: Given the coins, a placement's outcome is certain (the thesis' Algorithm 1).
     deterministic: place

@@ -170,3 +170,72 @@ def test_a_model_fault_met_by_the_compiled_walks_is_bad_input_with_its_place(tmp
     assert main(["test", str(path), "--examples", "5"]) == 2
     err = capsys.readouterr().err
     assert f"{path}:" in err and "Traceback" not in err
+
+
+GAUGE = """\
+ipu: 1
+task: gauge
+types:
+  dial:
+    dynamic:
+      value: {type: int in 0..5, default: 0}
+objects:
+  d: {type: dial}
+actions:
+  up:
+    when: d.value < 5
+    do: [d.value = d.value + 1]
+    observe:
+      shown: d.value
+      odd: d.value % 2 == 1
+  reset:
+    do: [d.value = 0]
+goal: d.value == 5
+horizon: 8
+properties:
+  shows_the_value: {after: up, holds: shown == d.value and odd == (d.value % 2 == 1)}
+  never_shows_three: {after: up, holds: shown != 3}
+"""
+
+
+@pytest.mark.parametrize("mode", [[], ["--exhaustive"]])
+def test_an_after_property_reads_what_the_action_observed(tmp_path, mode, capsys):
+    task = tmp_path / "gauge.yaml"
+    task.write_text(GAUGE)
+    status, report = run_json(capsys, str(task), "--examples", "80", *mode)
+    outcomes = {o["name"]: o for o in report["properties"]}
+    assert status == 1 and outcomes["shows_the_value"]["holds"] is True
+    broken = outcomes["never_shows_three"]
+    assert broken["holds"] is False
+    steps = broken["trace"]["steps"]
+    assert [s["action"] for s in steps] == ["up"] * 3            # shrunk: the shortest way
+    assert steps[-1]["observation"] == "shown=3, odd=true"
+
+
+def test_kernels_and_interpreter_judge_an_observed_step_alike(tmp_path, shared_cache):
+    import numpy as np
+
+    from ipu.compiler import check_task, compile_task
+    from ipu.compiler.export import enumerate_model
+    from ipu.compiler.interpret import Interpreter
+    from ipu.dsl import load_task_text
+    task = check_task(load_task_text(GAUGE, str(tmp_path / "gauge.yaml")))
+    model = compile_task(task, GAUGE, cache_dir=shared_cache)
+    interp, flat = Interpreter(task), enumerate_model(task, 1000)
+    checked = 0
+    for (a, i, j), p in zip(flat.T_index, flat.T_prob):
+        pre, s = (np.asarray(flat.sources[x], np.int32) for x in (i, j))
+        for o in range(model.n_obs):
+            for k in range(2):
+                assert bool(model.kernels.after_value(pre, int(a), s, o, k)) == \
+                    interp.after_value(list(pre), int(a), list(s), o, k)
+                checked += 1
+    assert checked > 100
+
+
+def test_a_channel_of_another_action_is_not_in_scope(tmp_path, capsys):
+    task = tmp_path / "gauge.yaml"
+    task.write_text(GAUGE.replace("never_shows_three: {after: up,",
+                                  "never_shows_three: {after: reset,"))
+    assert main(["check", str(task)]) == 2
+    assert "shown" in capsys.readouterr().err
