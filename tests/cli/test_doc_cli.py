@@ -56,3 +56,12 @@ def test_a_task_that_does_not_check_gets_no_page(tmp_path, capsys):
     assert main(["doc", "tasks/tiger.yaml", "-p", "listen_accuracy=high", "-o", str(out)]) == 2
     assert "error:" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_start_conditions_and_named_distributions_are_on_the_page(capsys):
+    assert main(["doc", "tests/compiler/tasks/cups_one_ball.yaml"]) == 0
+    page = capsys.readouterr().out
+    assert "## Start\n" in page and "- `count(c.has_ball for c in cup) == 1`" in page
+    assert main(["doc", "tests/compiler/tasks/maze_restart.yaml"]) == 0
+    page = capsys.readouterr().out
+    assert "## Distributions\n" in page and "| `restart` |" in page
