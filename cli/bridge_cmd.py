@@ -6,7 +6,7 @@ import os
 import signal
 import sys
 
-from .commands import count, seconds
+from .commands import add_listen_options, seconds
 from .report import EXIT_OK, bad_input
 
 LOCAL = "127.0.0.1"
@@ -21,10 +21,7 @@ def add_bridge(sub) -> None:
                        "a scene command. Runs until Ctrl-C or SIGTERM.",
                        epilog="example: ipu bridge --port 7700 --fault drop:2 --fault "
                        "delay:3:40   (then: ipu run p.json --world tcp://127.0.0.1:7700)")
-    p.add_argument("--host", default=LOCAL, metavar="H",
-                   help="address to listen on (default 127.0.0.1: this machine only)")
-    p.add_argument("--port", type=count(0, 65535), default=7700, metavar="P",
-                   help="TCP port (default 7700; 0: any free port, printed)")
+    add_listen_options(p, 7700)
     p.add_argument("--fault", action="append", default=[], metavar="F",
                    help="misbehave on purpose, repeatable: refuse:N, drop:K, delay:K:S, "
                    "malformed:K, contradict:K[:DX], die:K[:S] (K: the K-th arm command, "

@@ -101,6 +101,14 @@ def seed(text: str) -> int:
     return value
 
 
+def add_listen_options(p: argparse.ArgumentParser, port: int) -> None:
+    """--host and --port of a command that serves on this machine."""
+    p.add_argument("--host", default="127.0.0.1", metavar="H",
+                   help="address to listen on (default 127.0.0.1: this machine only)")
+    p.add_argument("--port", type=count(0, 65535), default=port, metavar="P",
+                   help=f"TCP port (default {port}; 0: any free port, printed)")
+
+
 def add_task_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("task", metavar="TASK", help="task file (YAML)")
     p.add_argument("-p", dest="params", action="append", metavar="K=V", default=[],

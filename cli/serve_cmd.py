@@ -8,7 +8,7 @@ import socket
 import sys
 from pathlib import Path
 
-from .commands import count
+from .commands import add_listen_options
 from .report import EXIT_OK, bad_input
 
 LOCAL = "127.0.0.1"
@@ -28,10 +28,7 @@ def add_serve(sub) -> None:
     p.add_argument("-p", dest="params", action="append", metavar="K=V", default=[],
                    help="set a task parameter (repeatable); saved preference files "
                    "record them")
-    p.add_argument("--host", default=LOCAL, metavar="H",
-                   help="address to listen on (default 127.0.0.1: this machine only)")
-    p.add_argument("--port", type=count(0, 65535), default=8765, metavar="P",
-                   help="TCP port (default 8765; 0: any free port, printed)")
+    add_listen_options(p, 8765)
     p.add_argument("--out", default="ipu-out", metavar="DIR",
                    help="the folder preference files, policies and trial logs are "
                    "written to, and the only one (default ipu-out; created)")

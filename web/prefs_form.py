@@ -55,17 +55,12 @@ class Row(BaseModel):
             raise ValueError("a name is letters, digits and _, starting with a letter")
         return value
 
-    @field_validator("type", "prop")
+    @field_validator("type", "prop", "select_prop")
     @classmethod
-    def _identifier(cls, value):
+    def _identifier(cls, value, info):
+        if value == "" and info.field_name == "select_prop":
+            return value                      # no selection: every object of the type
         if not NAME.match(value):
-            raise ValueError("choose one from the list")
-        return value
-
-    @field_validator("select_prop")
-    @classmethod
-    def _optional_identifier(cls, value):
-        if value and not NAME.match(value):
             raise ValueError("choose one from the list")
         return value
 
