@@ -27,7 +27,7 @@ def build_parser() -> argparse.ArgumentParser:
                "compile and plan robot manipulation tasks written in YAML.",
                epilog="example: ipu check tasks/box_stacking.yaml -p boxes=5")
     from . import (agreement_cmd, bridge_cmd, commands, compile_cmd, doc_cmd, export_cmd,
-                   plan_cmd, run_cmd, serve_cmd, test_cmd)
+                   experiments_cmd, plan_cmd, run_cmd, serve_cmd, test_cmd)
     p.add_argument("--version", action="version", version=f"ipu {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     commands.add_check(sub)
@@ -43,6 +43,7 @@ def build_parser() -> argparse.ArgumentParser:
     doc_cmd.add_doc(sub)
     test_cmd.add_test(sub)
     serve_cmd.add_serve(sub)
+    experiments_cmd.add_experiments(sub)
     return p
 
 

@@ -78,6 +78,13 @@ params:
     doc: >
       How many movable boxes are yellow (the lowest ids after the foundation); the rest
       are blue and the foundation is green. Used by the colour preference (E9).
+  fixed_boxes:
+    type: int
+    default: 0
+    range: 0..11
+    doc: >
+      Read by tasks/prefs/fixed_first_boxes.yaml (experiment E10): how many movable boxes
+      must end on given levels, box j + 1 on level j for j = 1..fixed_boxes.
   height_limit:
     type: int
     default: 99

@@ -1,0 +1,185 @@
+"""`ipu experiments`: the thesis' chapter 5 rerun from the experiment files, shown as
+tables (the thesis' claim beside what was measured) and plots, with every raw number
+in a JSON file; settings and policies in parallel, results cached per job."""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+
+from .commands import count, seed
+from .report import EXIT_OK, bad_input
+
+EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
+
+
+def add_experiments(sub) -> None:
+    p = sub.add_parser("experiments", help="rerun the thesis' experiments: tables and plots",
+                       description="Run the experiments of thesis chapter 5 (each a file in "
+                       "experiments/: a task, a parameter grid, solvers, the protocol, the "
+                       "claim to check and the plots) and write DIR/README.md (a table per "
+                       "experiment, the thesis' claim beside the measured numbers and a "
+                       "verdict), one PNG per figure, and results.json with every raw "
+                       "number. Results are cached per job under DIR/cache, so a rerun "
+                       "is instant and an interrupted run resumes.",
+                       epilog="example: ipu experiments E1 E2 --quick --out /tmp/results")
+    p.add_argument("ids", nargs="*", metavar="ID", help="experiments to run (default: all)")
+    p.add_argument("--quick", action="store_true",
+                   help="the reduced protocol of each file (fewer policies, episodes and "
+                   "grid points): minutes, not hours")
+    p.add_argument("--out", default="docs/results", metavar="DIR",
+                   help="where README.md, the plots, results.json and the cache go "
+                   "(default docs/results)")
+    p.add_argument("--from", dest="folder", default=str(EXPERIMENTS), metavar="DIR",
+                   help="the folder of experiment files (default: the project's)")
+    p.add_argument("--workers", type=count(1, 256), default=os.cpu_count() or 1,
+                   metavar="N", help="processes on this machine (default: every core)")
+    p.add_argument("--dask", metavar="ADDRESS",
+                   help="run the jobs on a Dask cluster (tcp://HOST:PORT of its "
+                   "scheduler; needs ipu[cluster])")
+    p.add_argument("--seed", type=seed, default=0, metavar="S",
+                   help="the first policy seed: policy k of a setting plans and simulates "
+                   "with seed S + k (default 0)")
+    p.add_argument("--quiet", action="store_true", help="no progress")
+    p.set_defaults(run=run_experiments)
+
+
+def run_experiments(args) -> int:
+    from ipu.lab.spec import find_experiments
+    from ipu.lab.sweep import Cache, SweepError
+    folder = Path(args.folder)
+    if not folder.is_dir():
+        return bad_input(f"--from {args.folder}: no such folder", "give the folder of the "
+                         "experiment files")
+    experiments = find_experiments(folder, args.ids)
+    out = Path(args.out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        return bad_input(f"--out {args.out}: cannot create the folder: {exc.strerror}",
+                         "choose a folder you may write to")
+    plan = [(e, _jobs(e, args)) for e in experiments]
+    started = time.perf_counter()
+    cache = Cache(out / "cache")
+    try:
+        with _progress(args, plan) as done:
+            results = _run(plan, cache, args, done)
+    except SweepError as exc:
+        return bad_input(*exc.args)
+    wall = time.perf_counter() - started
+    _write(plan, results, args, out, wall)
+    print(f"ipu experiments: {len(experiments)} experiment(s), "
+          f"{sum(len(j) for _, j in plan)} jobs, {wall:.1f} s; wrote {out / 'README.md'}")
+    return EXIT_OK
+
+
+def _jobs(experiment, args):
+    """The experiment's jobs, its grid checked against the task's parameters first."""
+    from ipu.lab.sweep import jobs_of, texts_digest
+    _check_params(experiment)
+    if experiment.spec.needs:
+        return []
+    jobs = jobs_of(experiment, args.quick, texts_digest(experiment))
+    if args.seed:
+        from dataclasses import replace
+        jobs = [replace(j, seed=j.seed + args.seed, key=f"{j.key}-s{args.seed}") for j in jobs]
+    return jobs
+
+
+def _check_params(experiment) -> None:
+    """A grid or a parameter the task does not declare: a SchemaError at its key."""
+    from ipu.dsl import SchemaError, load_task_file
+    declared = set(load_task_file(experiment.task_path).params)
+    spec = experiment.spec
+    cased = {name for case in spec.cases for name in case}
+    for where, names in (("params", spec.params), ("grid", spec.grid), ("cases", cased)):
+        for name in names:
+            if name not in declared:
+                span = experiment.spans.get(f"grid.{name}") if where == "grid" else None
+                raise SchemaError(f"{where} names '{name}', which task {experiment.task_path.name}"
+                                  " does not declare", span or experiment.spans.get(where),
+                                  "its parameters are " + ", ".join(sorted(declared)))
+
+
+def _run(plan, cache, args, done) -> dict:
+    from ipu.lab.sweep import run_jobs
+    jobs = [j for _, js in plan for j in js]
+    workers = 1 if args.dask else args.workers
+    return run_jobs(jobs, cache, workers, args.dask, done)
+
+
+class _progress:
+    """Progress on stderr: a rich bar on a terminal, a line per 10% elsewhere."""
+
+    def __init__(self, args, plan):
+        self.quiet = args.quiet
+        self.total = sum(len(j) for _, j in plan)
+        self.count = self.cached = 0
+        self.bar = None
+
+    def __enter__(self):
+        if not self.quiet and sys.stderr.isatty() and self.total:
+            from rich.console import Console
+            from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
+                                       TimeElapsedColumn, TimeRemainingColumn)
+            self.bar = Progress(TextColumn("{task.fields[what]:<28}"), BarColumn(),
+                                MofNCompleteColumn(), TimeElapsedColumn(),
+                                TimeRemainingColumn(), console=Console(stderr=True),
+                                transient=True)
+            self.bar.__enter__()
+            self.task = self.bar.add_task("jobs", total=self.total, what="")
+        return self.done
+
+    def done(self, job, cached: bool) -> None:
+        self.count += 1
+        self.cached += cached
+        if self.bar is not None:
+            self.bar.update(self.task, completed=self.count, what=job.label[:28])
+        elif not self.quiet and (self.count == self.total or
+                                 self.count % max(1, self.total // 10) == 0):
+            print(f"experiments: {self.count}/{self.total} jobs ({self.cached} cached)",
+                  file=sys.stderr, flush=True)
+
+    def __exit__(self, *exc):
+        if self.bar is not None:
+            self.bar.__exit__(*exc)
+        return False
+
+
+def _write(plan, results, args, out: Path, wall: float) -> None:
+    import platform
+
+    from ipu.lab.report import draw, experiment_markdown, judge, summarize, write_json
+    sections, raw = [], {}
+    for experiment, jobs in plan:
+        if experiment.spec.needs:
+            needs = " ".join(experiment.spec.needs.split())
+            sections.append(f"## {experiment.id}: {experiment.spec.title}\n\nSkipped: needs "
+                            f"{needs}.\n")
+            continue
+        summaries = summarize(experiment, args.quick, results, jobs)
+        verdicts = [judge(c, summaries) for c in experiment.spec.checks]
+        plots = [draw(p, experiment, summaries, out) for p in experiment.spec.plots]
+        sections.append(experiment_markdown(experiment, summaries, verdicts, plots))
+        raw[experiment.id] = {"title": experiment.spec.title, "claim": experiment.spec.claim,
+                              "jobs": [{"label": j.label, "params": j.params,
+                                        "solver": j.solver, "objective": j.objective,
+                                        "seed": j.seed, "episodes": j.episodes,
+                                        "result": results[j.key]} for j in jobs],
+                              "verdicts": [{"says": v.check.says, "holds": v.holds,
+                                            "why": v.why} for v in verdicts]}
+    machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
+    where = f"on a Dask cluster ({args.dask})" if args.dask else f"{args.workers} worker(s)"
+    command = "ipu experiments" + (" " + " ".join(args.ids) if args.ids else "") + \
+        (" --quick" if args.quick else "")
+    head = ["# Results of the thesis' experiments", "",
+            f"Produced by `{command}` ({'reduced' if args.quick else 'full'} protocol) "
+            f"in {wall:.0f} s of wall time with {where} on {machine}. Every number is "
+            "in `results.json`; the experiment files are in `experiments/`.", ""]
+    from ipu.runtime.documents import atomic_write_bytes
+    atomic_write_bytes(out / "README.md", ("\n".join(head) + "\n" + "\n".join(sections))
+                       .encode("utf-8"))
+    write_json(out / "results.json", {"command": command, "wall_s": round(wall, 1),
+                                      "machine": machine, "experiments": raw})

@@ -1,0 +1,31 @@
+ipu-experiment: 1
+id: E10
+title: Boxes on fixed final levels, the thesis' objective and the fixed one
+thesis: §5.4.3, Fig. 5.20
+claim: >
+  The constraints are always met only with 0-1 fixed boxes; the thesis' rule alternates
+  between constraint and reward objectives from one iteration to the next.
+task: ../tasks/box_stacking.yaml
+prefs: ../tasks/prefs/fixed_first_boxes.yaml
+params: {setting: basic, boxes: 6}
+grid: {fixed_boxes: [1, 2, 3, 4, 5]}
+solvers: [cpgi]
+objectives: [constraint, thesis]
+protocol: {policies: 10, episodes: 1000}
+quick: {policies: 2, episodes: 200, grid: {fixed_boxes: [1]}}
+history: true
+checks:
+  - {metric: constraint_rate, at_least: 0.99, where: {fixed_boxes: [1]},
+     says: "the constraints are met with 0-1 fixed boxes"}
+plots:
+  - {file: e10_constraint.png, x: fixed_boxes, y: constraint_rate, series: solver,
+     title: "E10: share of trials keeping the fixed levels"}
+  - {file: e10_history.png, kind: history, y: constraint_value, where: {fixed_boxes: [3]},
+     title: "E10: constraint value per iteration, 3 fixed boxes"}
+  - {file: e10_history_value.png, kind: history, y: value, where: {fixed_boxes: [3]},
+     title: "E10: value per iteration, 3 fixed boxes"}
+notes: >
+  cpgi (constraint) is the fixed objective: the constraint first, reward breaking ties,
+  one objective for a whole iteration. cpgi (thesis) is the thesis' alternating rule
+  (`ipu plan --objective thesis`). With 0 fixed boxes there is nothing to keep (E1 with
+  6 boxes); the checker refuses a constraint that no action can change.

@@ -1,0 +1,172 @@
+"""The jobs of experiments, run on this machine's cores or a Dask cluster, each result
+cached in a file of its own: an interrupted run resumes where it stopped, and a rerun
+of an unchanged experiment reads every number back.
+
+A job's cache key covers everything its numbers depend on: the experiment, setting and
+seed, the protocol, the planner settings, the texts of the task, its imports and the
+preference file, and the versions of ipu and its code generator. Seeds are the
+policy's index, so the same experiment gives the same numbers on one core, on many, or
+on a cluster.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import multiprocessing
+import os
+import sys
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+from ipu import __version__
+from ipu.runtime.documents import atomic_write_bytes
+
+from .spec import Experiment, Setting
+from .units import Job, run_job
+
+
+class SweepError(Exception):
+    """(message, hint): the sweep cannot run (a cluster that does not answer)."""
+
+
+def jobs_of(experiment: Experiment, quick: bool, texts: str) -> list[Job]:
+    """Every job of an experiment: its units, and an exact job per setting that wants
+    one. ``texts``: the digest of the task's, imports' and preferences' texts."""
+    spec, out = experiment.spec, []
+    base = tuple((k, _word(v)) for k, v in spec.params.items())
+    settings = tuple(sorted(spec.settings.items()))
+    for unit in experiment.units(quick):
+        params = base + unit.setting.params
+        out.append(_job(experiment, unit.setting, params, unit.setting.solver, unit.seed,
+                        unit.episodes, settings, texts))
+    seen = set()
+    for setting in experiment.settings(quick):
+        if setting.params in seen or not experiment.wants_exact(setting):
+            continue
+        seen.add(setting.params)
+        out.append(_job(experiment, setting, base + setting.params, "exact", 0, 0, (), texts))
+    return out
+
+
+def _job(experiment, setting: Setting, params, solver, seed, episodes, settings, texts):
+    described = {"experiment": experiment.id, "params": params, "solver": solver,
+                 "objective": setting.objective, "seed": seed, "episodes": episodes,
+                 "settings": settings, "history": experiment.spec.history, "texts": texts,
+                 "ipu": __version__, "codegen": _codegen()}
+    key = hashlib.sha256(json.dumps(described, sort_keys=True, default=str).encode())
+    prefs = str(experiment.prefs_path) if experiment.prefs_path else None
+    return Job(key.hexdigest()[:24], str(experiment.task_path), prefs, params, solver,
+               setting.objective, seed, episodes, settings, experiment.spec.history,
+               setting.label)
+
+
+def _codegen() -> str:
+    from ipu.compiler.codegen import CODEGEN_VERSION
+    return CODEGEN_VERSION
+
+
+def _word(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return str(value)
+
+
+def texts_digest(experiment: Experiment) -> str:
+    """The digest of the texts an experiment's numbers depend on."""
+    from ipu.dsl import load_task_file
+    spec = load_task_file(experiment.task_path)
+    parts = [experiment.task_path.read_text(encoding="utf-8")]
+    parts += [text for _, text in getattr(spec, "_imported", ())]
+    if experiment.prefs_path:
+        parts.append(experiment.prefs_path.read_text(encoding="utf-8"))
+    return hashlib.sha256("\0".join(parts).encode()).hexdigest()[:24]
+
+
+class Cache:
+    """One JSON file per job under ``folder``, written atomically."""
+
+    def __init__(self, folder: Path):
+        self.folder = Path(folder)
+
+    def path(self, job: Job) -> Path:
+        return self.folder / f"{job.key}.json"
+
+    def get(self, job: Job) -> dict | None:
+        try:
+            return json.loads(self.path(job).read_text(encoding="utf-8"))["result"]
+        except (OSError, ValueError, KeyError):
+            return None
+
+    def put(self, job: Job, result: dict) -> None:
+        self.folder.mkdir(parents=True, exist_ok=True)
+        doc = {"job": {"label": job.label, "params": job.params, "solver": job.solver,
+                       "objective": job.objective, "seed": job.seed,
+                       "episodes": job.episodes}, "result": result}
+        atomic_write_bytes(self.path(job), (json.dumps(doc, indent=1) + "\n").encode())
+
+
+def run_jobs(jobs: list[Job], cache: Cache, workers: int = 1, dask: str | None = None,
+             done=None) -> dict[str, dict]:
+    """Every job's result by key: from the cache, else run (in ``workers`` processes, or
+    on the Dask scheduler at ``dask``) and cached as it arrives. ``done(job, cached)`` is
+    called once per job."""
+    results, pending = {}, []
+    for job in jobs:
+        found = cache.get(job)
+        if found is not None:
+            results[job.key] = found
+            if done:
+                done(job, True)
+        else:
+            pending.append(job)
+    for job, result in _run(pending, workers, dask):
+        cache.put(job, result)
+        results[job.key] = result
+        if done:
+            done(job, False)
+    return results
+
+
+def _run(jobs: list[Job], workers: int, dask: str | None):
+    if not jobs:
+        return
+    if dask:
+        yield from _on_dask(jobs, dask)
+    elif workers <= 1:
+        for job in jobs:
+            yield job, run_job(job)
+    else:
+        # spawn, not fork: a forked child would inherit numba's running thread pool
+        context = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(workers, mp_context=context, initializer=_one_thread) as pool:
+            futures = {pool.submit(run_job, job): job for job in jobs}
+            for future in as_completed(futures):
+                yield futures[future], future.result()
+
+
+def _one_thread() -> None:
+    """A worker process plans on one core: the others are the other workers'."""
+    os.environ["NUMBA_NUM_THREADS"] = "1"
+    if "numba" in sys.modules:
+        sys.modules["numba"].set_num_threads(1)
+
+
+def _on_dask(jobs: list[Job], address: str):
+    try:
+        from distributed import Client, as_completed as arrived
+    except ImportError:
+        raise SweepError("--dask needs Dask's distributed package",
+                         "pip install 'ipu[cluster]'") from None
+    try:
+        client = Client(address, timeout=5)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise SweepError(f"--dask {address}: no scheduler answers there ({exc})",
+                         "start one (dask scheduler) or give its tcp://HOST:PORT") from None
+    try:
+        futures = {client.submit(run_job, job, key=f"ipu-{job.key}", pure=False): job
+                   for job in jobs}
+        for future in arrived(list(futures)):
+            yield futures[future], future.result()
+    finally:
+        client.close()

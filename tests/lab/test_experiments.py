@@ -1,0 +1,142 @@
+"""`ipu experiments`: experiment files run into tables, verdicts, plots and raw numbers;
+results cached per job (a rerun computes nothing), the same numbers on one process, on
+two, and on a Dask cluster; bad input gets one message and exit 2."""
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from ipu.cli.main import main
+
+ROOT = Path(__file__).resolve().parents[2]
+
+# A small experiment of the real kind: the foundation setting (n - 1 actions, no
+# exploration) with 2 and 3 boxes, 2 policies of 50 episodes each, and the exact optimum.
+TINY = """\
+ipu-experiment: 1
+id: E3
+title: Boxes of sizes 1..n
+thesis: §5.2.1
+claim: Exactly n-1 actions.
+task: {task}
+params: {{setting: foundation}}
+grid: {{boxes: [2, 3]}}
+solvers: [pgi, random]
+settings: {{length: 4, width: 4, particles: 100, iterations: 8}}
+protocol: {{policies: 2, episodes: 50}}
+quick: {{policies: 2, episodes: 50}}
+exact: true
+checks:
+  - {{metric: actions, solver: pgi, linear: {{param: boxes, offset: -1, relation: equals}},
+     says: exactly n-1 actions}}
+  - {{metric: actions, solver: pgi, at_most: 0.5, says: a claim that does not hold}}
+plots:
+  - {{file: e3_actions.png, x: boxes, y: actions}}
+"""
+
+
+@pytest.fixture
+def folder(tmp_path, shared_cache, monkeypatch):
+    monkeypatch.setenv("IPU_CACHE_DIR", str(shared_cache))
+    where = tmp_path / "experiments"
+    where.mkdir()
+    (where / "e3.yaml").write_text(TINY.format(task=ROOT / "tasks" / "box_stacking.yaml"))
+    return where
+
+
+def run(capsys, folder, out, *more) -> int:
+    capsys.readouterr()
+    return main(["experiments", "--from", str(folder), "--out", str(out), "--quiet", *more])
+
+
+def numbers(out: Path) -> list:
+    doc = json.loads((out / "results.json").read_text())
+    return [(j["label"], j["seed"], j["result"]) for e in doc["experiments"].values()
+            for j in e["jobs"]]
+
+
+def test_tables_verdicts_plots_and_raw_numbers(folder, tmp_path, capsys):
+    out = tmp_path / "results"
+    assert run(capsys, folder, out, "--workers", "1") == 0
+    readme = (out / "README.md").read_text()
+    assert "## E3: Boxes of sizes 1..n" in readme and "**Thesis** (§5.2.1)" in readme
+    assert "| exactly n-1 actions | holds in all 2 settings | reproduced |" in readme
+    assert "| a claim that does not hold |" in readme and "| differs |" in readme
+    assert "| 3 | pgi | 2 | 2.00 ± 0.00 |" in readme          # n - 1 actions
+    assert "exact optimum" in readme and "| 90.00 |" in readme   # 3 boxes: 0.9 * 100
+    assert (out / "e3_actions.png").read_bytes()[:4] == b"\x89PNG"
+    jobs = numbers(out)
+    assert len(jobs) == 2 * 2 + 2 * 1 + 2          # pgi policies, random, exact
+    assert all("reward" in r or "value" in r for _, _, r in jobs)
+
+
+def test_a_rerun_reads_the_cache_and_two_workers_give_the_same_numbers(folder, tmp_path,
+                                                                        capsys):
+    one, two = tmp_path / "one", tmp_path / "two"
+    assert run(capsys, folder, one, "--workers", "1") == 0
+    cached = {p.name: p.stat().st_mtime_ns for p in (one / "cache").iterdir()}
+    assert run(capsys, folder, one, "--workers", "1") == 0
+    assert {p.name: p.stat().st_mtime_ns for p in (one / "cache").iterdir()} == cached
+    assert run(capsys, folder, two, "--workers", "2") == 0
+    strip = lambda rows: [(l, s, {k: v for k, v in r.items() if k != "plan_s"})  # noqa: E731
+                          for l, s, r in rows]
+    assert strip(numbers(one)) == strip(numbers(two))
+
+
+def test_a_dask_cluster_gives_the_same_numbers(folder, tmp_path, capsys):
+    distributed = pytest.importorskip("distributed")
+    one = tmp_path / "one"
+    assert run(capsys, folder, one, "--workers", "1") == 0
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  host="127.0.0.1", dashboard_address=None) as cluster:
+        dask = tmp_path / "dask"
+        assert run(capsys, folder, dask, "--dask", cluster.scheduler_address) == 0
+    strip = lambda rows: [(l, s, {k: v for k, v in r.items() if k != "plan_s"})  # noqa: E731
+                          for l, s, r in rows]
+    assert strip(numbers(one)) == strip(numbers(dask))
+    assert "Dask cluster" in (dask / "README.md").read_text()
+
+
+def test_an_unknown_experiment(folder, tmp_path, capsys):
+    assert run(capsys, folder, tmp_path / "r", "E99") == 2
+    err = capsys.readouterr().err
+    assert "no experiment E99" in err and "E3" in err
+
+
+def test_a_grid_that_names_a_parameter_the_task_lacks(folder, tmp_path, capsys):
+    path = folder / "e3.yaml"
+    path.write_text(path.read_text().replace("grid: {boxes: [2, 3]}", "grid: {boxs: [2, 3]}"))
+    assert run(capsys, folder, tmp_path / "r") == 2
+    err = capsys.readouterr().err
+    assert f"{path}:8:" in err and "names 'boxs'" in err and "boxes" in err
+    assert not (tmp_path / "r" / "README.md").exists()
+
+
+def test_a_malformed_experiment_file(folder, tmp_path, capsys):
+    path = folder / "e3.yaml"
+    path.write_text(path.read_text().replace("solvers: [pgi, random]", "solvers: [magic]"))
+    assert run(capsys, folder, tmp_path / "r") == 2
+    assert f"{path}:" in capsys.readouterr().err
+
+
+def test_an_unreachable_dask_scheduler(folder, tmp_path, capsys):
+    pytest.importorskip("distributed")
+    import socket
+    with socket.socket() as free:
+        free.bind(("127.0.0.1", 0))
+        port = free.getsockname()[1]
+    assert run(capsys, folder, tmp_path / "r", "--dask", f"tcp://127.0.0.1:{port}") == 2
+    assert "no scheduler answers" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_the_quick_protocol_of_every_experiment(tmp_path, shared_cache, monkeypatch, capsys):
+    monkeypatch.setenv("IPU_CACHE_DIR", str(shared_cache))
+    out = tmp_path / "results"
+    assert main(["experiments", "--quick", "--out", str(out), "--quiet"]) == 0
+    readme = (out / "README.md").read_text()
+    for eid in ("E1", "E2", "E3", "E4", "E5", "E6", "E7", "E8", "E9", "E10", "E13"):
+        assert f"## {eid}:" in readme
+    shutil.rmtree(out / "cache")
