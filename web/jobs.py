@@ -197,6 +197,7 @@ class WebUser:
         self.observed, self.busy, self.pending = observed, busy, None
         self._answers: queue.Queue = queue.Queue()
         self._asked = 0
+        self._taking = threading.Lock()         # two answers to one question: one counts
 
     def answer(self, model, action: int, world_obs: int) -> int | None:
         choices = answer_choices(model, action)
@@ -218,13 +219,15 @@ class WebUser:
         return None if number is None else choices[number - 1][0]
 
     def give(self, question_id: int, number: int | None) -> None:
-        asked = self.pending
-        if asked is None or asked["id"] != question_id:
-            raise BadRequest("that question is no longer asked", "answer")
-        if number is not None and not 1 <= number <= len(asked["choices"]):
-            raise BadRequest(f"choose an answer from 1 to {len(asked['choices'])}, or "
-                             "don't know", "answer")
-        self._answers.put(number)
+        with self._taking:
+            asked = self.pending
+            if asked is None or asked["id"] != question_id:
+                raise BadRequest("that question is no longer asked", "answer")
+            if number is not None and not 1 <= number <= len(asked["choices"]):
+                raise BadRequest(f"choose an answer from 1 to {len(asked['choices'])}, or "
+                                 "don't know", "answer")
+            self.pending = None          # taken: a second answer to it is refused
+            self._answers.put(number)
 
     def cancel(self) -> None:
         self._answers.put(TrialCancelled)

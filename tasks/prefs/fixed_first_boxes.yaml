@@ -10,6 +10,10 @@
 ipu-prefs: 1
 task: box_stacking
 
+params:
+  # One fixed box unless -p says otherwise (with none the constraint would be empty).
+  fixed_boxes: 1
+
 constraints:
   - name: first_boxes_on_their_levels
     holds: all(b.level == b.id - 1 for b in box if 2 <= b.id <= fixed_boxes + 1)
