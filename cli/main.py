@@ -26,7 +26,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = Parser(prog="ipu", description="Interactive planning under uncertainty: check, "
                "compile and plan robot manipulation tasks written in YAML.",
                epilog="example: ipu check tasks/box_stacking.yaml -p boxes=5")
-    from . import (agreement_cmd, bridge_cmd, commands, compile_cmd, doc_cmd, export_cmd,
+    from . import (agreement_cmd, bench_cmd, bridge_cmd, commands, compile_cmd, doc_cmd, export_cmd,
                    experiments_cmd, plan_cmd, run_cmd, serve_cmd, test_cmd)
     p.add_argument("--version", action="version", version=f"ipu {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
@@ -44,6 +44,7 @@ def build_parser() -> argparse.ArgumentParser:
     test_cmd.add_test(sub)
     serve_cmd.add_serve(sub)
     experiments_cmd.add_experiments(sub)
+    bench_cmd.add_bench(sub)
     return p
 
 

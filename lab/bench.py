@@ -1,0 +1,189 @@
+"""The benchmarks of docs/benchmarks.md as functions `ipu bench` runs in one go: compile
+time cold and warm, compiled `step` against the reference interpreter, planning time and
+value against the exact optimum on the basic box-stacking problem, and Tiger and
+RockSample. Every timing is the median of several runs; the report names the machine.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+BOXES = ROOT / "tasks" / "box_stacking.yaml"
+
+
+def machine() -> str:
+    """The CPU model, cores and Python, as a line for people."""
+    model = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{model}, {os.cpu_count()} cores, Python {platform.python_version()}"
+
+
+def load(path: Path, params: dict, cache_dir=None):
+    from ipu.cli.commands import param_overrides
+    from ipu.compiler import check_task, compile_task
+    from ipu.compiler.check import CheckOptions
+    from ipu.dsl import load_task_file
+    overrides = param_overrides([f"{k}={v}" for k, v in params.items()], "<bench>")
+    task = check_task(load_task_file(path), CheckOptions(overrides=overrides))
+    return compile_task(task, path.read_text(encoding="utf-8"), cache_dir=cache_dir)
+
+
+def timed(fn, runs: int) -> tuple[float, object]:
+    """(median seconds of ``runs`` calls, the last result)."""
+    times, out = [], None
+    for _ in range(runs):
+        start = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times), out
+
+
+def bench_compile(boxes: int, runs: int) -> dict:
+    """Compiling box stacking: into an empty cache (codegen and numba) and from a full
+    one (the generated module and numba's cache loaded)."""
+    colds = []
+    for _ in range(runs):
+        with tempfile.TemporaryDirectory() as folder:
+            start = time.perf_counter()
+            load(BOXES, {"boxes": boxes}, folder)
+            colds.append(time.perf_counter() - start)
+            warm, _ = timed(lambda f=folder: load(BOXES, {"boxes": boxes}, f), runs)
+    return {"task": f"box stacking, {boxes} boxes", "cold_s": statistics.median(colds),
+            "warm_s": warm}
+
+
+def bench_step(boxes: int, n: int, runs: int) -> dict:
+    """Transitions per second: the kernels in one compiled loop, and the reference
+    interpreter, on the same random legal transitions."""
+    from ipu.compiler.interpret import Interpreter
+    model = load(BOXES, {"boxes": boxes})
+    states, actions, us = _transitions(model, n)
+    out = np.zeros_like(states)
+    obs, rew, status = (np.zeros(n, np.int64), np.zeros(n), np.zeros(n, np.int64))
+    model.kernels.step_each(states, actions, out, us, obs, rew, status)     # compiles
+    kernel, _ = timed(lambda: model.kernels.step_each(states, actions, out, us, obs, rew,
+                                                      status), runs)
+    interp = Interpreter(model.task)
+    few = min(n, 2000)
+    python, _ = timed(lambda: [interp.step(list(map(int, states[i])), int(actions[i]),
+                                           list(us[i])) for i in range(few)], runs)
+    return {"task": f"box stacking, {boxes} boxes", "kernel_per_s": n / kernel,
+            "interpreter_per_s": few / python, "ratio": (n / kernel) / (few / python)}
+
+
+def _transitions(model, n: int, seed: int = 0):
+    rng = np.random.Generator(np.random.PCG64(seed))
+    states = np.zeros((n, model.state_size), np.int32)
+    actions = np.zeros(n, np.int64)
+    us = rng.random((n, max(model.n_uniforms, 1)))
+    s = model.sample_initial(1, seed)[0]
+    for i in range(n):
+        legal = np.flatnonzero(model.legal_mask(s))
+        while len(legal) == 0:
+            s = model.sample_initial(1, int(rng.integers(1 << 30)))[0]
+            legal = np.flatnonzero(model.legal_mask(s))
+        states[i], actions[i] = s, rng.choice(legal)
+        nxt = np.zeros_like(s)
+        _, _, st = model.kernels.step(s, actions[i], nxt, us[i])
+        s = nxt if st == 0 else model.sample_initial(1, int(rng.integers(1 << 30)))[0]
+    return states, actions, us
+
+
+def bench_planning(boxes: int, runs: int, exact: bool) -> dict:
+    """PGI at the thesis' settings, warm (the median of ``runs`` plans), its value, and
+    the exact optimum of the same model where asked."""
+    from ipu.runtime.evaluation import plan_value
+    from ipu.runtime.pgi import PGISettings, plan_pgi
+    model = load(BOXES, {"boxes": boxes})
+    settings = PGISettings()
+    plan_pgi(model, PGISettings(length=1, width=1, particles=1, iterations=1))   # warm
+    seconds, result = timed(lambda: plan_pgi(model, settings), runs)
+    value = plan_value(model, result, settings).value
+    row = {"boxes": boxes, "plan_s": seconds, "iterations": result.iterations,
+           "value": value, "exact": None, "gap_pct": None}
+    if exact:
+        from ipu.runtime.exact import solve_exact
+        optimum = solve_exact(model).value
+        row |= {"exact": optimum, "gap_pct": 100 * (optimum - value) / optimum}
+    return row
+
+
+# name: (label, task, parameters, planner settings, published value and whose)
+POMDPS = {
+    "tiger": ("Tiger", ROOT / "tasks" / "tiger.yaml", {},
+              dict(length=10, width=10, iterations=40), "19.4 (SARSOP/HSVI)"),
+    "rs44": ("RockSample(4,4)", ROOT / "tasks" / "rock_sample.yaml", {},
+             dict(length=20, width=15, iterations=50),
+             "18.0 (published, another sensor; this file's optimum 19.01)"),
+}
+QUICK_POMDP = dict(length=4, width=4, iterations=5)
+
+
+def bench_pomdp(name: str, runs: int, quick: bool = False) -> dict:
+    """PGI on a standard benchmark: warm planning time, and the value of the plan."""
+    from ipu.runtime.evaluation import plan_value
+    from ipu.runtime.pgi import PGISettings, plan_pgi
+    label, path, params, settings, published = POMDPS[name]
+    model = load(path, params)
+    chosen = PGISettings(**(QUICK_POMDP if quick else settings))
+    seconds, result = timed(lambda: plan_pgi(model, chosen), runs)
+    return {"task": label, "plan_s": seconds, "value": plan_value(model, result, chosen).value,
+            "published": published}
+
+
+def run_all(quick: bool, runs: int, progress=print) -> dict:
+    """Every benchmark; ``quick`` a small version of each (for tests)."""
+    boxes = [2, 3] if quick else list(range(2, 11))
+    exact_up_to = 3 if quick else 8
+    report = {"machine": machine(), "runs": runs, "quick": quick}
+    progress("compile")
+    report["compile"] = bench_compile(3 if quick else 6, runs)
+    progress("step")
+    report["step"] = bench_step(3 if quick else 6, 2_000 if quick else 200_000, runs)
+    report["planning"] = []
+    for n in boxes:
+        progress(f"planning {n} boxes")
+        report["planning"].append(bench_planning(n, runs, n <= exact_up_to))
+    report["pomdp"] = []
+    for name in (["tiger"] if quick else list(POMDPS)):
+        progress(name)
+        report["pomdp"].append(bench_pomdp(name, runs, quick))
+    return report
+
+
+def markdown(report: dict) -> str:
+    """The report as the tables of docs/benchmarks.md."""
+    c, s = report["compile"], report["step"]
+    lines = [f"Machine: {report['machine']}; every time the median of {report['runs']} "
+             "run(s).", "",
+             "| compile | cold s | warm s |", "|---|---:|---:|",
+             f"| {c['task']} | {c['cold_s']:.2f} | {c['warm_s']:.3f} |", "",
+             "| step | kernels per s | interpreter per s | ratio |", "|---|---:|---:|---:|",
+             f"| {s['task']} | {s['kernel_per_s']:,.0f} | {s['interpreter_per_s']:,.0f} | "
+             f"{s['ratio']:,.0f} |", "",
+             "| boxes | plan s (warm) | iterations | PGI value | exact optimum | gap |",
+             "|---:|---:|---:|---:|---:|---:|"]
+    for row in report["planning"]:
+        exact = f"{row['exact']:.2f}" if row["exact"] is not None else "—"
+        gap = f"{row['gap_pct']:.2f}%" if row["gap_pct"] is not None else "—"
+        lines.append(f"| {row['boxes']} | {row['plan_s']:.2f} | {row['iterations']} | "
+                     f"{row['value']:.2f} | {exact} | {gap} |")
+    lines += ["", "| benchmark | plan s (warm) | PGI value | published |", "|---|---:|---:|---:|"]
+    for row in report["pomdp"]:
+        lines.append(f"| {row['task']} | {row['plan_s']:.2f} | {row['value']:.2f} | "
+                     f"{row['published']} |")
+    return "\n".join(lines) + "\n"
