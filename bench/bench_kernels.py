@@ -28,6 +28,7 @@ from ipu.compiler import CheckOptions, check_task, compile_task
 from ipu.compiler.interpret import Interpreter
 from ipu.dsl import load_task_file
 from ipu.dsl.source import Span
+from ipu.lab.bench import transitions
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = [("box stacking, 6 boxes", "tasks/box_stacking.yaml", {"boxes": "6"}),
@@ -39,25 +40,6 @@ def load(path, params, cache_dir):
     task = check_task(load_task_file(ROOT / path),
                       CheckOptions(overrides={k: (v, span) for k, v in params.items()}))
     return task, compile_task(task, (ROOT / path).read_text(), cache_dir=cache_dir)
-
-
-def transitions(model, n: int, seed: int = 0):
-    """n (state, action, uniforms) triples along random legal walks."""
-    rng = np.random.Generator(np.random.PCG64(seed))
-    states = np.zeros((n, model.state_size), np.int32)
-    actions = np.zeros(n, np.int64)
-    us = rng.random((n, model.n_uniforms))
-    s = model.sample_initial(1, seed)[0]
-    for i in range(n):
-        legal = np.flatnonzero(model.legal_mask(s))
-        while len(legal) == 0:
-            s = model.sample_initial(1, int(rng.integers(1 << 30)))[0]
-            legal = np.flatnonzero(model.legal_mask(s))
-        states[i], actions[i] = s, rng.choice(legal)
-        out = np.zeros_like(s)
-        _, _, status = model.kernels.step(s, actions[i], out, us[i])
-        s = out if status == 0 else model.sample_initial(1, int(rng.integers(1 << 30)))[0]
-    return states, actions, us
 
 
 def median_rate(fn, n: int, runs: int) -> float:

@@ -101,6 +101,17 @@ def seed(text: str) -> int:
     return value
 
 
+def made_folder(option: str, path) -> tuple[str, str] | None:
+    """Create an output folder (and its parents); (message, hint) when it cannot be."""
+    from pathlib import Path
+    try:
+        Path(path).mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        return (f"{option} {path}: cannot create the folder: {exc.strerror or exc}",
+                "choose a folder you may write to")
+    return None
+
+
 def add_listen_options(p: argparse.ArgumentParser, port: int) -> None:
     """--host and --port of a command that serves on this machine."""
     p.add_argument("--host", default="127.0.0.1", metavar="H",

@@ -9,7 +9,7 @@ import sys
 import time
 from pathlib import Path
 
-from .commands import count, seed
+from .commands import count, made_folder, seed
 from .report import EXIT_OK, bad_input
 
 EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
@@ -55,11 +55,8 @@ def run_experiments(args) -> int:
                          "experiment files")
     experiments = find_experiments(folder, args.ids)
     out = Path(args.out)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        return bad_input(f"--out {args.out}: cannot create the folder: {exc.strerror}",
-                         "choose a folder you may write to")
+    if problem := made_folder("--out", out):
+        return bad_input(*problem)
     plan = [(e, _jobs(e, args)) for e in experiments]
     started = time.perf_counter()
     cache = Cache(out / "cache")

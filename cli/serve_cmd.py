@@ -8,7 +8,7 @@ import socket
 import sys
 from pathlib import Path
 
-from .commands import add_listen_options
+from .commands import add_listen_options, made_folder
 from .report import EXIT_OK, bad_input
 
 LOCAL = "127.0.0.1"
@@ -45,11 +45,8 @@ def run_serve(args) -> int:
         return bad_input(f"ipu serve needs the web parts ({exc.name} is not installed)",
                          "pip install 'ipu[ui]'")
     out = Path(args.out)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        return bad_input(f"--out {args.out}: cannot create the folder: {exc.strerror}",
-                         "choose a folder you may write to")
+    if problem := made_folder("--out", out):
+        return bad_input(*problem)
     session = Session(args.task, args.params, out)
     try:
         sock = _listen(args.host, args.port)

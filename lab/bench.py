@@ -71,7 +71,7 @@ def bench_step(boxes: int, n: int, runs: int) -> dict:
     interpreter, on the same random legal transitions."""
     from ipu.compiler.interpret import Interpreter
     model = load(BOXES, {"boxes": boxes})
-    states, actions, us = _transitions(model, n)
+    states, actions, us = transitions(model, n)
     out = np.zeros_like(states)
     obs, rew, status = (np.zeros(n, np.int64), np.zeros(n), np.zeros(n, np.int64))
     model.kernels.step_each(states, actions, out, us, obs, rew, status)     # compiles
@@ -85,7 +85,8 @@ def bench_step(boxes: int, n: int, runs: int) -> dict:
             "interpreter_per_s": few / python, "ratio": (n / kernel) / (few / python)}
 
 
-def _transitions(model, n: int, seed: int = 0):
+def transitions(model, n: int, seed: int = 0):
+    """n (state, action, uniforms) triples along random legal walks."""
     rng = np.random.Generator(np.random.PCG64(seed))
     states = np.zeros((n, model.state_size), np.int32)
     actions = np.zeros(n, np.int64)
