@@ -149,7 +149,7 @@ def bench_pomdp(name: str, runs: int, quick: bool = False) -> dict:
 def run_all(quick: bool, runs: int, progress=print) -> dict:
     """Every benchmark; ``quick`` a small version of each (for tests)."""
     boxes = [2, 3] if quick else list(range(2, 11))
-    exact_up_to = 3 if quick else 8
+    exact_up_to = 3 if quick else 6
     report = {"machine": machine(), "runs": runs, "quick": quick}
     progress("compile")
     report["compile"] = bench_compile(3 if quick else 6, runs)
