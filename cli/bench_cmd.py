@@ -23,6 +23,8 @@ def add_bench(sub) -> None:
     p.add_argument("--quick", action="store_true", help="a small version of each benchmark")
     p.add_argument("--runs", type=count(1, 100), default=3, metavar="N",
                    help="runs per timing; the median is reported (default 3)")
+    p.add_argument("--only", metavar="PART,...", default="all",
+                   help="some of compile, step, planning, pomdp (default: all)")
     p.add_argument("--json", dest="json_out", metavar="FILE", help="write the report here")
     p.add_argument("-o", "--output", metavar="FILE.md", help="write the tables here too")
     p.set_defaults(run=run_bench)
@@ -32,12 +34,17 @@ def run_bench(args) -> int:
     for option, path in (("--json", args.json_out), ("-o", args.output)):
         if problem := unwritable(option, path):
             return bad_input(*problem)
-    from ipu.lab.bench import markdown, run_all
+    from ipu.lab.bench import PARTS, markdown, run_all
+    parts = list(PARTS) if args.only == "all" else \
+        [p.strip() for p in args.only.split(",") if p.strip()]
+    if not parts or any(p not in PARTS for p in parts):
+        return bad_input(f"--only {args.only}: name some of {', '.join(PARTS)}",
+                         "e.g. --only planning,pomdp")
     from ipu.runtime.documents import atomic_write_bytes
 
     def say(what):
         print(f"bench: {what}", file=sys.stderr, flush=True)
-    report = run_all(args.quick, args.runs, say)
+    report = run_all(args.quick, args.runs, say, parts)
     text = markdown(report)
     if args.json_out:
         atomic_write_bytes(Path(args.json_out), (json.dumps(report, indent=1) + "\n").encode())

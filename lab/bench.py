@@ -9,6 +9,8 @@ from __future__ import annotations
 import os
 import platform
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -53,17 +55,26 @@ def timed(fn, runs: int) -> tuple[float, object]:
 
 
 def bench_compile(boxes: int, runs: int) -> dict:
-    """Compiling box stacking: into an empty cache (codegen and numba) and from a full
-    one (the generated module and numba's cache loaded)."""
-    colds = []
+    """`ipu compile` of box stacking as a whole process (a process keeps what it
+    compiled, so each run is a new one): into an empty cache (code generation and
+    numba) and from a full one (the generated module and numba's cache loaded)."""
+    colds, warms = [], []
+    command = [sys.executable, "-m", "ipu.cli.main", "compile", str(BOXES), "-p",
+               f"boxes={boxes}"]
     for _ in range(runs):
         with tempfile.TemporaryDirectory() as folder:
-            start = time.perf_counter()
-            load(BOXES, {"boxes": boxes}, folder)
-            colds.append(time.perf_counter() - start)
-            warm, _ = timed(lambda f=folder: load(BOXES, {"boxes": boxes}, f), runs)
+            env = {**os.environ, "IPU_CACHE_DIR": folder}
+            colds.append(_seconds(command, env))
+            warms.append(_seconds(command, env))
     return {"task": f"box stacking, {boxes} boxes", "cold_s": statistics.median(colds),
-            "warm_s": warm}
+            "warm_s": statistics.median(warms), "what": "ipu compile, whole process"}
+
+
+def _seconds(command, env) -> float:
+    start = time.perf_counter()
+    subprocess.run(command, env=env, check=True, stdout=subprocess.DEVNULL,
+                   stderr=subprocess.DEVNULL)
+    return time.perf_counter() - start
 
 
 def bench_step(boxes: int, n: int, runs: int) -> dict:
@@ -146,45 +157,59 @@ def bench_pomdp(name: str, runs: int, quick: bool = False) -> dict:
             "published": published}
 
 
-def run_all(quick: bool, runs: int, progress=print) -> dict:
-    """Every benchmark; ``quick`` a small version of each (for tests)."""
+PARTS = ("compile", "step", "planning", "pomdp")
+
+
+def run_all(quick: bool, runs: int, progress=print, parts=PARTS) -> dict:
+    """The benchmarks named in ``parts``; ``quick`` a small version of each (tests)."""
     boxes = [2, 3] if quick else list(range(2, 11))
     exact_up_to = 3 if quick else 6
     report = {"machine": machine(), "runs": runs, "quick": quick}
-    progress("compile")
-    report["compile"] = bench_compile(3 if quick else 6, runs)
-    progress("step")
-    report["step"] = bench_step(3 if quick else 6, 2_000 if quick else 200_000, runs)
-    report["planning"] = []
-    for n in boxes:
-        progress(f"planning {n} boxes")
-        report["planning"].append(bench_planning(n, runs, n <= exact_up_to))
-    report["pomdp"] = []
-    for name in (["tiger"] if quick else list(POMDPS)):
-        progress(name)
-        report["pomdp"].append(bench_pomdp(name, runs, quick))
+    if "compile" in parts:
+        progress("compile")
+        report["compile"] = bench_compile(3 if quick else 6, runs)
+    if "step" in parts:
+        progress("step")
+        report["step"] = bench_step(3 if quick else 6, 2_000 if quick else 200_000, runs)
+    if "planning" in parts:
+        report["planning"] = []
+        for n in boxes:
+            progress(f"planning {n} boxes")
+            report["planning"].append(bench_planning(n, runs, n <= exact_up_to))
+    if "pomdp" in parts:
+        report["pomdp"] = []
+        for name in (["tiger"] if quick else list(POMDPS)):
+            progress(name)
+            report["pomdp"].append(bench_pomdp(name, runs, quick))
     return report
 
 
 def markdown(report: dict) -> str:
     """The report as the tables of docs/benchmarks.md."""
-    c, s = report["compile"], report["step"]
     lines = [f"Machine: {report['machine']}; every time the median of {report['runs']} "
-             "run(s).", "",
-             "| compile | cold s | warm s |", "|---|---:|---:|",
-             f"| {c['task']} | {c['cold_s']:.2f} | {c['warm_s']:.3f} |", "",
-             "| step | kernels per s | interpreter per s | ratio |", "|---|---:|---:|---:|",
-             f"| {s['task']} | {s['kernel_per_s']:,.0f} | {s['interpreter_per_s']:,.0f} | "
-             f"{s['ratio']:,.0f} |", "",
-             "| boxes | plan s (warm) | iterations | PGI value | exact optimum | gap |",
-             "|---:|---:|---:|---:|---:|---:|"]
-    for row in report["planning"]:
-        exact = f"{row['exact']:.2f}" if row["exact"] is not None else "—"
-        gap = f"{row['gap_pct']:.2f}%" if row["gap_pct"] is not None else "—"
-        lines.append(f"| {row['boxes']} | {row['plan_s']:.2f} | {row['iterations']} | "
-                     f"{row['value']:.2f} | {exact} | {gap} |")
-    lines += ["", "| benchmark | plan s (warm) | PGI value | published |", "|---|---:|---:|---:|"]
-    for row in report["pomdp"]:
-        lines.append(f"| {row['task']} | {row['plan_s']:.2f} | {row['value']:.2f} | "
-                     f"{row['published']} |")
+             "run(s)."]
+    if "compile" in report:
+        c = report["compile"]
+        lines += ["", "| `ipu compile`, whole process | cold s | warm s |", "|---|---:|---:|",
+                  f"| {c['task']} | {c['cold_s']:.2f} | {c['warm_s']:.2f} |"]
+    if "step" in report:
+        s = report["step"]
+        lines += ["", "| step | kernels per s | interpreter per s | ratio |",
+                  "|---|---:|---:|---:|",
+                  f"| {s['task']} | {s['kernel_per_s']:,.0f} | {s['interpreter_per_s']:,.0f} "
+                  f"| {s['ratio']:,.0f} |"]
+    if "planning" in report:
+        lines += ["", "| boxes | plan s (warm) | iterations | PGI value | exact optimum | gap |",
+                  "|---:|---:|---:|---:|---:|---:|"]
+        for row in report["planning"]:
+            exact = f"{row['exact']:.2f}" if row["exact"] is not None else "—"
+            gap = f"{max(row['gap_pct'], 0.0):.2f}%" if row["gap_pct"] is not None else "—"
+            lines.append(f"| {row['boxes']} | {row['plan_s']:.2f} | {row['iterations']} | "
+                         f"{row['value']:.2f} | {exact} | {gap} |")
+    if "pomdp" in report:
+        lines += ["", "| benchmark | plan s (warm) | PGI value | published |",
+                  "|---|---:|---:|---:|"]
+        for row in report["pomdp"]:
+            lines.append(f"| {row['task']} | {row['plan_s']:.2f} | {row['value']:.2f} | "
+                         f"{row['published']} |")
     return "\n".join(lines) + "\n"

@@ -25,3 +25,8 @@ def test_the_quick_bench_writes_its_report(tmp_path, shared_cache, monkeypatch, 
 def test_an_unwritable_report_is_refused_before_any_work(tmp_path, capsys):
     assert main(["bench", "--json", str(tmp_path / "missing" / "b.json")]) == 2
     assert "does not exist" in capsys.readouterr().err
+
+
+def test_only_some_parts(capsys):
+    assert main(["bench", "--only", "nonsense"]) == 2
+    assert "name some of compile, step, planning, pomdp" in capsys.readouterr().err
