@@ -54,6 +54,11 @@ def check_task(spec, options: CheckOptions | None = None) -> ir.TaskIR:
     diag.raise_if_any()
     sym = Symbols(params, enums, types)
     sym.distributions = dict(spec.distributions)
+    if "uniform" in sym.distributions:
+        key = next(k for k in sym.distributions if k == "uniform")
+        raise CheckError("a distribution cannot be called 'uniform': `x ~ uniform` is the "
+                         "uniform draw over x's domain", text.span_of(key, spec.span),
+                         "give it another name")
     typer = Typer(sym)
     _check_requires(spec, typer, diag)
     diag.raise_if_any()
@@ -289,12 +294,16 @@ def _properties(spec, typer: Typer, actions: dict, default_obs, diag) -> list[ir
 def _observed_vars(action, default_obs, taken: dict, typer: Typer) -> tuple:
     """The action's observation channels as variables of an `after` property (each
     bound to the value seen; None for a channel it cannot name: an oracle's answer, a
-    name the action's parameters already use)."""
+    name the file already gives to a parameter, object, derived value or enum value,
+    so that adding a channel never changes what a property means)."""
     if action.oracle is not None:
         return ()
+    sym = typer.sym
+    known = set(taken) | set(sym.params) | set(sym.by_name) | set(sym.derived_sigs) | \
+        {v for values in sym.enums.values() for v in values}
     chans = action.observe if action.observe is not None else default_obs
-    return tuple(typer.sym.new_var(c.name, c.ty, c.span)
-                 if c.name.isidentifier() and c.name not in taken else None for c in chans)
+    return tuple(sym.new_var(c.name, c.ty, c.span)
+                 if c.name.isidentifier() and c.name not in known else None for c in chans)
 
 
 def _property_action(name, actions: dict, kind: str):

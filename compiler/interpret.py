@@ -152,9 +152,13 @@ class Interpreter:
         return True
 
     def starts(self, s) -> bool:
-        """Whether s meets every start condition (True when the task has none)."""
+        """Whether s meets every start condition (True when the task has none); a
+        condition that faults there is not met, as in the kernels."""
         env = self.env(s)
-        return all(bool(evaluate(c, env)) for c in self.task.start)
+        try:
+            return all(bool(evaluate(c, env)) for c in self.task.start)
+        except EvalError:
+            return False
 
     def property_value(self, s, pre, k: int) -> bool:
         """The value of property k's formula in s, pre() reading pre."""

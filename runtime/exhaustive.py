@@ -87,9 +87,20 @@ class ReachableStates:
         return self.states[j], self.states[i], -1 if a is None else a
 
     def observations(self, edge) -> list[int]:
-        """The observations a transition can give (-1 alone for an initial state)."""
+        """The model's observation symbols a transition can give (-1 alone for an
+        initial state)."""
         a, _, j = edge
-        return [-1] if a is None else [int(o) for o in np.flatnonzero(self.flat.O[a, j] > 0)]
+        return [-1] if a is None else [self._symbol(a, int(o))
+                                       for o in np.flatnonzero(self.flat.O[a, j] > 0)]
+
+    def _symbol(self, a: int, flat_obs: int) -> int:
+        """Action a's own symbol for an observation of the flat model, which keeps one
+        observation per name where actions share names (export.enumerate_model)."""
+        model = self.model
+        sig = model.alphabet.signature_of(model.task.ground_actions[a].schema)
+        merged = list(dict.fromkeys(model.obs_names))
+        return next(s for s in range(sig.offset, sig.offset + sig.size)
+                    if merged.index(model.obs_names[s]) == flat_obs)
 
     def path_to(self, edge, seen: int | None = None) -> Trace:
         """A shortest walk from an initial state through ``edge`` (observing ``seen`` on
@@ -108,4 +119,4 @@ class ReachableStates:
         return Trace(self.states[node], steps)
 
     def _likeliest_obs(self, a: int, to: int) -> int:
-        return int(np.argmax(self.flat.O[a, to]))
+        return self._symbol(a, int(np.argmax(self.flat.O[a, to])))

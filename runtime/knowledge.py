@@ -175,6 +175,13 @@ def apply_knowledge(model, marginals: dict):
     """The model whose initial belief takes the kept marginals."""
     if not marginals:
         return model
+    if model.task.start:
+        # Kept knowledge is one distribution per property; conditioned again on the
+        # start conditions it would not be the belief the trials ended with.
+        raise KnowledgeError(f"task {model.task.name} has start conditions (a joint "
+                             "prior), which knowledge kept per property cannot carry over",
+                             "plan without --knowledge; give what is known as the "
+                             "objects' values or priors instead")
     try:
         return model.with_knowledge(marginals)
     except ValueError as exc:

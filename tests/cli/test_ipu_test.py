@@ -239,3 +239,46 @@ def test_a_channel_of_another_action_is_not_in_scope(tmp_path, capsys):
                                   "never_shows_three: {after: reset,"))
     assert main(["check", str(task)]) == 2
     assert "shown" in capsys.readouterr().err
+
+
+COLLIDE = """\
+ipu: 1
+task: collide
+types:
+  thing:
+    hidden:
+      n: {type: int in 0..3}
+objects:
+  th: {type: thing}
+actions:
+  small:
+    observe:
+      v: min(th.n, 1)
+  big:
+    observe:
+      v: th.n
+horizon: 2
+properties:
+  big_shows_n: {after: big, holds: v == th.n}
+"""
+
+
+def test_exhaustive_mode_decodes_each_actions_own_observations(tmp_path, capsys):
+    # `v=1` is a symbol of both actions; the flat model keeps one observation per name,
+    # and the property must see big's own symbol for it.
+    task = tmp_path / "collide.yaml"
+    task.write_text(COLLIDE)
+    for mode in ([], ["--exhaustive"]):
+        status, report = run_json(capsys, str(task), "--examples", "40", *mode)
+        assert status == 0 and report["properties"][0]["holds"] is True, (mode, report)
+
+
+def test_a_channel_never_shadows_a_name_of_the_file(tmp_path, capsys):
+    shadow = COLLIDE.replace("horizon: 2", "horizon: 2\nparams:\n  limit: {type: int, default: 3}") \
+        .replace("      v: th.n", "      v: th.n\n      limit: min(th.n, 1)") \
+        .replace("big_shows_n: {after: big, holds: v == th.n}",
+                 "big_shows_n: {after: big, holds: v == th.n and th.n <= limit}")
+    task = tmp_path / "shadow.yaml"
+    task.write_text(shadow)
+    status, report = run_json(capsys, str(task), "--exhaustive")
+    assert status == 0 and report["properties"][0]["holds"] is True   # limit is the parameter

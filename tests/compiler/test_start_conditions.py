@@ -107,3 +107,30 @@ def test_a_start_condition_is_checked_like_any_formula():
                                     "start: count(c.has_ball for c in cup) == nothing")
     with pytest.raises(Exception, match="nothing"):
         check_task(load_task_text(text, str(CUPS)))
+
+
+def test_a_condition_that_faults_is_not_met_in_both_engines(tmp_path, shared_cache):
+    text = CUPS.read_text().replace(
+        "start: count(c.has_ball for c in cup) == 1",
+        "start: 6 // count(c.has_ball for c in cup) == 6")        # 0 balls: 6 // 0
+    path = tmp_path / "faulting.yaml"
+    path.write_text(text)
+    task = check_task(load_task_file(path))
+    assert task.stats["start_configs"] == 3
+    model = compile_task(task, text, cache_dir=shared_cache)
+    interp = Interpreter(task)
+    for state in initial_states(interp, conditioned=False):
+        assert model.starts(np.array(state, np.int32)) == interp.starts(list(state))
+
+
+def test_knowledge_cannot_carry_a_joint_prior_over(cups):
+    from ipu.runtime.knowledge import KnowledgeError, apply_knowledge
+    with pytest.raises(KnowledgeError, match="start conditions"):
+        apply_knowledge(cups, {cups.layout.slot(0, "has_ball"): {1: 0.6, 0: 0.4}})
+
+
+def test_uniform_is_not_a_distribution_name():
+    text = (HERE / "tasks" / "maze_restart.yaml").read_text().replace(
+        "  restart: {0: 0.25,", "  uniform: {0: 1.0}\n  restart: {0: 0.25,")
+    with pytest.raises(Exception, match="cannot be called 'uniform'"):
+        check_task(load_task_text(text, "maze.yaml"))
