@@ -45,17 +45,18 @@ def run_serve(args) -> int:
         return bad_input(f"ipu serve needs the web parts ({exc.name} is not installed)",
                          "pip install 'ipu[ui]'")
     out = Path(args.out)
+    session = Session(args.task, args.params, out)      # the task checks first
     if problem := made_folder("--out", out):
         return bad_input(*problem)
-    session = Session(args.task, args.params, out)
     try:
         sock = _listen(args.host, args.port)
     except OSError as exc:
         return bad_input(f"ipu serve: cannot listen on {args.host}:{args.port}: "
-                         f"{exc.strerror or exc}", "choose another --port (0: any free one)")
+                         f"{exc.strerror or exc}", "choose another --port (0: any free one), "
+                         "or an address of this machine for --host")
     port = sock.getsockname()[1]
     app = create_app(session, served_hosts(args.host, port))
-    if args.host not in LOOPBACK_NAMES:
+    if args.host not in LOOPBACK_NAMES + ("::1",):
         print(f"ipu serve: listening beyond this machine on {args.host}: anyone who can "
               "reach the port can plan and run trials", file=sys.stderr)
     shown = "127.0.0.1" if args.host in ("0.0.0.0", "::") else args.host
@@ -71,8 +72,11 @@ def served_hosts(host: str, port: int) -> set[str]:
     listens on loopback."""
     names = {host} | (set(LOOPBACK_NAMES) if host in LOOPBACK_NAMES else set())
     if host in ("0.0.0.0", "::"):
-        names |= set(LOOPBACK_NAMES) | {socket.gethostname()}
-    return {f"{_bracketed(n)}:{port}" for n in names}
+        names |= set(LOOPBACK_NAMES) | {"::1", socket.gethostname()}
+    hosts = {f"{_bracketed(n)}:{port}" for n in names}
+    if port == 80:                      # browsers leave the default port out of Host
+        hosts |= {_bracketed(n) for n in names}
+    return hosts
 
 
 def _bracketed(host: str) -> str:

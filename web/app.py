@@ -51,7 +51,7 @@ WORLDS = ("model", "pymunk")
 
 
 class SaveRequest(PrefsForm):
-    filename: str = Field(min_length=1, max_length=100)
+    filename: str = Field(min_length=1, max_length=95)
 
 
 class PlanSettings(BaseModel):
@@ -80,7 +80,7 @@ class TrialRequest(BaseModel):
 
 
 class AnswerRequest(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", strict=True)
 
     question: int = Field(ge=1)
     answer: int | None = None      # None: "don't know"
@@ -90,17 +90,21 @@ def create_app(session: Session, hosts: set[str]) -> Starlette:
     """The app serving ``session``; ``hosts``: the host:port names it answers to."""
 
     async def body(request: Request, model: type[BaseModel]):
-        raw = await request.body()
-        if len(raw) > MAX_BODY:
-            raise BadRequest(f"a request body is at most {MAX_BODY // 1024} KiB")
+        raw = bytearray()
+        async for chunk in request.stream():      # counted as it comes: chunked bodies too
+            raw += chunk
+            if len(raw) > MAX_BODY:
+                raise BadRequest(f"a request body is at most {MAX_BODY // 1024} KiB")
         try:
-            return model.model_validate(json.loads(raw or b"{}"))
+            return model.model_validate(json.loads(bytes(raw) or b"{}"))
         except json.JSONDecodeError as exc:
             raise BadRequest(f"the request is not JSON: {exc.msg}") from None
         except ValidationError as exc:
             first = exc.errors()[0]
             where = ".".join(str(p) for p in first["loc"])
             raise BadRequest(f"{where or 'request'}: {first['msg']}", where or None) from None
+        except ValueError as exc:                 # not UTF-8, an over-long number
+            raise BadRequest(f"the request is not JSON ipu reads: {str(exc)[:100]}") from None
 
     def verdict(form: PrefsForm, filename: str):
         return check_rows(session.spec, session.overrides, session.params, form.rows,
@@ -120,8 +124,7 @@ def create_app(session: Session, hosts: set[str]) -> Starlette:
 
     async def save_prefs(request):
         form = await body(request, SaveRequest)
-        name = form.filename if form.filename.endswith((".yaml", ".yml")) \
-            else form.filename + ".yaml"
+        name = form.filename if form.filename.endswith(".yaml") else form.filename + ".yaml"
         path = session.out_path(name)
         result = verdict(form, name)
         if result.ok:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import itertools
 import json
 import queue
+import re
 import threading
 import time
 import traceback
@@ -33,6 +34,7 @@ from ipu.cli.run_cmd import make_world, trial_summary, true_state
 from .scene import scene
 
 SERVE_ORIGIN = "<ipu serve -p>"
+FILE_NAME = re.compile(r"^[A-Za-z0-9_-][A-Za-z0-9_.-]{0,99}$")
 
 
 class BadRequest(Exception):
@@ -48,14 +50,14 @@ class Session:
 
     def __init__(self, task_path: str, params: list[str], out_dir: Path):
         self.task_path, self.pairs = str(task_path), list(params)
+        self.spec = load_task_file(task_path)       # a missing file: its own message
         self.task_text = Path(task_path).read_text(encoding="utf-8")
-        self.spec = load_task_file(task_path)
         self.overrides = param_overrides(self.pairs, SERVE_ORIGIN)
         self.task = check_task(self.spec, CheckOptions(overrides=self.overrides))
         self.out_dir = Path(out_dir)
         self.plans: dict[int, PlanJob] = {}
         self.trials: dict[int, TrialJob] = {}
-        self._ids = itertools.count(1)
+        self._ids = itertools.count(_first_free_id(self.out_dir))
         # Planning and a trial's steps (which may replan) take turns: numba's parallel
         # kernels are not to be entered from two threads at once. A trial lets go while
         # it waits for an answer.
@@ -65,12 +67,12 @@ class Session:
     def params(self) -> list[tuple[str, str]]:
         return [(k.strip(), v.strip()) for k, _, v in (p.partition("=") for p in self.pairs)]
 
-    def out_path(self, name: str) -> Path:
+    def out_path(self, name: str, field: str = "filename") -> Path:
         """A file of the output folder; BadRequest for a name that would leave it."""
-        if not name or "/" in name or "\\" in name or name.startswith(".") or \
-                len(name) > 100 or not all(c.isalnum() or c in "-_." for c in name):
-            raise BadRequest(f"'{name[:100]}' is not a file name ipu writes: use letters, "
-                             "digits, '-', '_' and '.', no folders", "filename")
+        if not FILE_NAME.match(name or ""):
+            raise BadRequest(f"'{name[:100]}' is not a file name ipu writes: use at most 100 "
+                             "ASCII letters, digits, '-', '_' and '.', not first, no folders",
+                             field)
         path = (self.out_dir / name).resolve()
         if path.parent != self.out_dir.resolve():
             raise BadRequest("files are saved in the output folder only", "filename")
@@ -82,7 +84,7 @@ class Session:
     def start_plan(self, prefs_name: str | None, settings: PGISettings) -> "PlanJob":
         prefs_path = None
         if prefs_name:
-            prefs_path = self.out_path(prefs_name)
+            prefs_path = self.out_path(prefs_name, "prefs")
             if not prefs_path.is_file():
                 raise BadRequest(f"no saved preference file '{prefs_name}'", "prefs",
                                  "save the preferences first")
@@ -90,7 +92,7 @@ class Session:
             settings.validate()
         except SettingsError as exc:
             raise BadRequest(str(exc), "settings", exc.hint) from None
-        if not self.busy.acquire(timeout=2.0):
+        if not self.busy.acquire(blocking=False):
             raise BadRequest("ipu is busy planning or running a trial's step; try again "
                              "when it is done", "plan")
         job = PlanJob(self, self.next_id(), prefs_path, settings)
@@ -111,6 +113,14 @@ class Session:
         self.trials[job.id] = job
         threading.Thread(target=job.run, name=f"trial-{job.id}", daemon=True).start()
         return job
+
+
+def _first_free_id(folder: Path) -> int:
+    """The first job number no policy-N or trial-N file of the folder uses, so that a
+    second session in the same folder keeps the first one's files."""
+    used = [int(m.group(1)) for p in folder.glob("*-*.json*")
+            if (m := re.match(r"^(?:policy|trial)-(\d+)\.json", p.name))]
+    return max(used, default=0) + 1
 
 
 class PlanJob:
@@ -193,13 +203,16 @@ class WebUser:
     """The person at the page: a question waits as ``pending`` until ``give`` answers
     it (an answer number from 1, or None for "don't know")."""
 
-    def __init__(self, observed, busy: threading.Lock):
+    def __init__(self, observed, busy: threading.Lock, cancelled: threading.Event):
         self.observed, self.busy, self.pending = observed, busy, None
+        self.cancelled = cancelled
         self._answers: queue.Queue = queue.Queue()
         self._asked = 0
         self._taking = threading.Lock()         # two answers to one question: one counts
 
     def answer(self, model, action: int, world_obs: int) -> int | None:
+        if self.cancelled.is_set():
+            raise TrialCancelled()
         choices = answer_choices(model, action)
         places = answer_places(model, action, self.observed(), choices)
         self._asked += 1
@@ -230,7 +243,9 @@ class WebUser:
             self._answers.put(number)
 
     def cancel(self) -> None:
-        self._answers.put(TrialCancelled)
+        with self._taking:
+            self.pending = None
+            self._answers.put(TrialCancelled)
 
 
 class TrialJob:
@@ -243,17 +258,21 @@ class TrialJob:
         self.steps: list[dict] = []
         self.scenes: list = []
         self.user: WebUser | None = None
+        self.cancelled = threading.Event()
         self.log_name = f"trial-{job_id}.jsonl"
 
     def run(self) -> None:
         model, s = self.plan.model, self.session
         args = Namespace(world=self.world_kind, seed=self.seed, log=self.log_name,
                          knowledge=None, render=None)
-        log = JsonLinesLog(s.out_path(self.log_name))
+        log = None
         s.busy.acquire()
         try:
+            if self.cancelled.is_set():
+                raise TrialCancelled()
+            log = JsonLinesLog(s.out_path(self.log_name))
             world = make_world(args, model, true_state(model, "", self.seed))
-            self.user = WebUser(world.observed, s.busy)
+            self.user = WebUser(world.observed, s.busy, self.cancelled)
             self.scenes.append(scene(model, world))
 
             def on_step(record):
@@ -276,14 +295,20 @@ class TrialJob:
                           "hint": "the server's terminal shows the details"}
         finally:
             s.busy.release()
-            log.close()
+            if log is not None:
+                log.close()
 
     def cancel(self) -> None:
-        if self.user is not None and self.state == "running":
+        """Stop the trial at its next question (or before it starts)."""
+        if self.state != "running":
+            return
+        self.cancelled.set()
+        self.state = "cancelled"
+        if self.user is not None:
             self.user.cancel()
 
     def as_dict(self) -> dict:
-        asking = self.user.pending if self.user else None
+        asking = self.user.pending if self.user and self.state == "running" else None
         return {"id": self.id, "state": "asking" if asking else self.state,
                 "world": self.world_kind, "steps": self.steps, "scenes": self.scenes,
                 "question": asking,

@@ -211,3 +211,37 @@ def test_a_task_without_a_world_plans_and_runs(tmp_path, shared_cache, monkeypat
     job = wait(client, f"/api/trials/{trial['id']}", lambda j: j["state"] != "running")
     assert job["state"] == "done" and job["summary"]["actions"] == 4
     assert job["scenes"] == [None] * 5
+
+
+@pytest.mark.parametrize("body", [b"\x80abc", b"1" * 5000])
+def test_a_body_json_cannot_read_is_a_message(client, body):
+    answer = client.post("/api/prefs/check", content=body,
+                         headers={"content-type": "application/json"})
+    assert answer.status_code == 400 and "not JSON" in error_of(answer)["message"]
+
+
+def test_a_chunked_body_is_counted_as_it_comes(client):
+    def chunks():
+        for _ in range(40):
+            yield b" " * 10_000
+    answer = client.post("/api/prefs/check", content=chunks(),
+                         headers={"content-type": "application/json"})
+    assert answer.status_code == 400 and "at most 256 KiB" in error_of(answer)["message"]
+
+
+@pytest.mark.parametrize("name", ["ü名.yaml", "１２.yaml", "x" * 96])
+def test_only_plain_ascii_names_are_saved(client, out, name):
+    answer = client.post("/api/prefs/save", json={"rows": [], "filename": name})
+    assert answer.status_code == 400 and list(out.iterdir()) == []
+
+
+def test_an_answer_must_be_a_number_not_true(client):
+    from ipu.web.jobs import BadRequest  # noqa: F401 - the route validates first
+    answer = client.post("/api/trials/1/answer", json={"question": 1, "answer": True})
+    assert answer.status_code == 400
+
+
+def test_a_second_session_in_the_same_folder_keeps_the_first_ones_files(out):
+    (out / "policy-3.json").write_text("{}")
+    (out / "trial-4.jsonl").write_text("")
+    assert Session(str(TASK), SCENE, out).next_id() == 5

@@ -47,3 +47,9 @@ def test_the_hosts_it_answers():
     assert served_hosts("127.0.0.1", 8765) == {"127.0.0.1:8765", "localhost:8765"}
     assert served_hosts("::1", 9) == {"[::1]:9"}
     assert "192.168.1.5:80" in served_hosts("192.168.1.5", 80)
+
+
+def test_a_missing_task_is_bad_input_and_creates_nothing(tmp_path, capsys):
+    assert main(["serve", str(tmp_path / "none.yaml"), "--port", "0",
+                 "--out", str(tmp_path / "o")]) == 2
+    assert "none.yaml" in capsys.readouterr().err and not (tmp_path / "o").exists()
