@@ -98,6 +98,53 @@ def _check_params(experiment) -> None:
                 raise SchemaError(f"{where} names '{name}', which task {experiment.task_path.name}"
                                   " does not declare", span or experiment.spans.get(where),
                                   "its parameters are " + ", ".join(sorted(declared)))
+    _check_references(experiment)
+
+
+def _check_references(experiment) -> None:
+    """Names the checks, plots, exact rule and planner settings use must be the grid's
+    (or the cases'), values the grid's: else a check would silently compare nothing."""
+    from dataclasses import fields
+
+    from ipu.dsl import SchemaError
+    from ipu.lab.spec import _text
+    from ipu.runtime.pgi import PGISettings
+    spec = experiment.spec
+    values = {k: set(v) for k, v in experiment.grid(False).items()}
+    for case in spec.cases:
+        for k, v in case.items():
+            values.setdefault(k, set()).add(_text(v))
+
+    def refuse(where, message):
+        raise SchemaError(f"{where}: {message}", experiment.spans.get(where),
+                          "the grid's and cases' parameters are " + (", ".join(values) or
+                                                                     "none"))
+
+    def names(where, mapping):
+        for k, listed in mapping.items():
+            if k not in values:
+                refuse(where, f"'{k}' is not a parameter of the grid or the cases")
+            missing = [v for v in listed if _text(v) not in values[k]]
+            if missing:
+                refuse(where, f"{k} = {missing[0]} is not one of its values "
+                       f"({', '.join(sorted(values[k]))})")
+    for check in spec.checks:
+        names("checks", check.where)
+        for rule in (check.linear, check.grows):
+            if rule is not None and rule.param not in values:
+                refuse("checks", f"'{rule.param}' is not a parameter of the grid or the cases")
+    for plot in spec.plots:
+        names("plots", plot.where)
+        for axis in ([plot.x] if plot.kind == "metric" else []) + \
+                ([plot.series] if plot.series != "solver" else []):
+            if axis not in values:
+                refuse("plots", f"'{axis}' is not a parameter of the grid or the cases")
+    if isinstance(spec.exact, dict):
+        names("exact", spec.exact)
+    known = {f.name for f in fields(PGISettings)} - {"seed", "objective"}
+    for key in spec.settings:
+        if key not in known:
+            refuse("settings", f"'{key}' is not a planner setting ({', '.join(sorted(known))})")
 
 
 def _run(plan, cache, args, done) -> dict:

@@ -72,8 +72,10 @@ def bench_compile(boxes: int, runs: int) -> dict:
 
 def _seconds(command, env) -> float:
     start = time.perf_counter()
-    subprocess.run(command, env=env, check=True, stdout=subprocess.DEVNULL,
-                   stderr=subprocess.DEVNULL)
+    done = subprocess.run(command, env=env, stdout=subprocess.DEVNULL,
+                          stderr=subprocess.PIPE, text=True)
+    if done.returncode != 0:
+        raise RuntimeError(f"{' '.join(command[2:])} failed: {done.stderr.strip()[-500:]}")
     return time.perf_counter() - start
 
 
@@ -130,7 +132,8 @@ def bench_planning(boxes: int, runs: int, exact: bool) -> dict:
     if exact:
         from ipu.runtime.exact import solve_exact
         optimum = solve_exact(model).value
-        row |= {"exact": optimum, "gap_pct": 100 * (optimum - value) / optimum}
+        gap = 100 * (optimum - value) / abs(optimum) if optimum else None
+        row |= {"exact": optimum, "gap_pct": gap}
     return row
 
 
@@ -203,7 +206,8 @@ def markdown(report: dict) -> str:
                   "|---:|---:|---:|---:|---:|---:|"]
         for row in report["planning"]:
             exact = f"{row['exact']:.2f}" if row["exact"] is not None else "—"
-            gap = f"{max(row['gap_pct'], 0.0):.2f}%" if row["gap_pct"] is not None else "—"
+            gap = "—" if row["gap_pct"] is None else \
+                f"{0.0 if abs(row['gap_pct']) < 1e-9 else row['gap_pct']:.2f}%"
             lines.append(f"| {row['boxes']} | {row['plan_s']:.2f} | {row['iterations']} | "
                          f"{row['value']:.2f} | {exact} | {gap} |")
     if "pomdp" in report:

@@ -105,41 +105,53 @@ def judge(check: Check, summaries: list[Summary]) -> Verdict:
     if not rows:
         return Verdict(check, None, "no setting has this metric")
     label = SHOWN[check.metric][0]
-    bad = []
+    bad, compared = [], 0                     # nothing compared decides nothing
     for s in rows:
         m = s.means[check.metric]
+        compared += check.at_most is not None or check.at_least is not None
         if check.at_most is not None and m > check.at_most:
             bad.append(f"{s.setting.label}: {label} {m:.3g} > {check.at_most:g}")
         if check.at_least is not None and m < check.at_least:
             bad.append(f"{s.setting.label}: {label} {m:.3g} < {check.at_least:g}")
     if check.increasing is not None:
         for a, b in _along_grid(rows):
+            compared += 1
             ma, mb = a.means[check.metric], b.means[check.metric]
             if (check.increasing and mb < ma - _slack(a, b, check.metric)) or \
                     (not check.increasing and mb > ma + _slack(a, b, check.metric)):
                 bad.append(f"{label} {ma:.3g} at {a.setting.label}, {mb:.3g} at "
                            f"{b.setting.label}")
     if check.linear is not None:
+        compared += len(rows)
         bad += _linear(check, rows, label)
     if check.grows is not None:
-        bad += _grows(check, summaries, label)
+        found, pairs = _grows(check, summaries, label)
+        compared += pairs
+        bad += found
     if check.below_solver:
-        other = {(s.setting.params, s.setting.objective): s for s in summaries
+        other = {s.setting.params: s for s in summaries
                  if s.setting.solver == check.below_solver and check.metric in s.means}
         for s in rows:
-            o = other.get((s.setting.params, s.setting.objective))
+            o = other.get(s.setting.params)
+            compared += o is not None
             if o is not None and s.means[check.metric] >= o.means[check.metric]:
                 bad.append(f"{s.setting.label}: {label} {s.means[check.metric]:.3g}, "
                            f"{check.below_solver} {o.means[check.metric]:.3g}")
     if bad:
         return Verdict(check, False, "; ".join(bad[:3]) + (" …" if len(bad) > 3 else ""))
+    if not compared:
+        return Verdict(check, None, "nothing to compare in these settings")
     return Verdict(check, True, f"holds in all {len(rows)} settings")
 
 
 def _linear(check: Check, rows, label) -> list[str]:
     rule, bad = check.linear, []
     for s in rows:
-        bound = rule.scale * float(dict(s.setting.params)[rule.param]) + rule.offset
+        value = _number(dict(s.setting.params).get(rule.param, ""))
+        if not isinstance(value, float):
+            bad.append(f"{s.setting.label}: {rule.param} is not a number here")
+            continue
+        bound = rule.scale * value + rule.offset
         m = s.means[check.metric]
         slack = 0.0 if math.isnan(s.halves.get(check.metric, 0.0)) else s.halves[check.metric]
         wrong = {"at_most": m > bound + slack, "at_least": m < bound - slack,
@@ -149,9 +161,11 @@ def _linear(check: Check, rows, label) -> list[str]:
     return bad
 
 
-def _grows(check: Check, summaries, label) -> list[str]:
-    rule, bad = check.grows, []
-    low, high = str(rule.low).lower(), str(rule.high).lower()
+def _grows(check: Check, summaries, label) -> tuple[list[str], int]:
+    """(what breaks the rule, how many pairs were compared)."""
+    from .spec import _text
+    rule, bad, compared = check.grows, [], 0
+    low, high = _text(rule.low), _text(rule.high)
     pairs: dict = {}
     for s in summaries:
         if not _selected(check, s) or check.metric not in s.means:
@@ -163,19 +177,20 @@ def _grows(check: Check, summaries, label) -> list[str]:
             pairs.setdefault(rest, {})[given[rule.param]] = s
     for pair in pairs.values():
         if low in pair and high in pair:
+            compared += 1
             a, b = pair[low], pair[high]
             if b.means[check.metric] < a.means[check.metric] - _slack(a, b, check.metric):
                 bad.append(f"{label} {a.means[check.metric]:.3g} at {a.setting.label}, "
                            f"{b.means[check.metric]:.3g} at {b.setting.label}")
-    return bad
+    return bad, compared
 
 
 def _selected(check: Check, s: Summary) -> bool:
     if check.solver and s.setting.solver != check.solver:
         return False
+    from .spec import _text
     given = dict(s.setting.params)
-    return all(given.get(k) in {str(v).lower() if isinstance(v, bool) else str(v)
-                                for v in values} for k, values in check.where.items())
+    return all(given.get(k) in {_text(v) for v in values} for k, values in check.where.items())
 
 
 def _along_grid(rows: list[Summary]):

@@ -70,7 +70,7 @@ class Plot(BaseModel):
 
     model_config = ConfigDict(extra="forbid")
 
-    file: str
+    file: str = Field(pattern=r"^[A-Za-z0-9_-][A-Za-z0-9_.-]*\.png$")
     kind: Literal["metric", "history"] = "metric"
     x: str = "iteration"
     y: Literal[METRICS + ("constraint_value",)] = "value"
@@ -164,7 +164,8 @@ class Experiment:
         return self.spec.quick if quick else self.spec.protocol
 
     def grid(self, quick: bool) -> dict[str, list]:
-        return {**self.spec.grid, **(self.protocol(quick).grid or {})}
+        merged = {**self.spec.grid, **(self.protocol(quick).grid or {})}
+        return {k: list(dict.fromkeys(_text(v) for v in values)) for k, values in merged.items()}
 
     def settings(self, quick: bool) -> list[Setting]:
         grid = self.grid(quick)
@@ -214,6 +215,11 @@ def load_experiment(path: Path) -> Experiment:
         raise SchemaError(f"{where}: {first['msg']}", span or Span(str(path), 1, 1, 1, 2),
                           "see docs/experiments.md for the fields of an experiment file") \
             from None
+    empty = next((k for k, v in {**spec.grid, **(spec.quick.grid or {}),
+                                 **(spec.protocol.grid or {})}.items() if not v), None)
+    if empty is not None:
+        raise SchemaError(f"grid: '{empty}' lists no values", data.key_spans.get("grid"),
+                          "give at least one value, or leave the parameter out")
     return Experiment(spec, Path(path), dict(data.key_spans) |
                       {f"grid.{k}": s for k, s in getattr(data.get("grid"), "key_spans",
                                                           {}).items()})
@@ -224,9 +230,9 @@ def find_experiments(folder: Path, wanted: list[str]) -> list[Experiment]:
     for; an unknown id is a TaskError naming the ones there are."""
     found = sorted((load_experiment(p) for p in sorted(folder.glob("*.yaml"))),
                    key=lambda e: (int(e.id[1:].rstrip("abcdefghijklmnopqrstuvwxyz")), e.id))
-    by_id = {e.id: e for e in found}
+    by_id = {e.id.upper(): e for e in found}
     missing = [w for w in wanted if w.upper() not in by_id]
     if missing:
         raise TaskError(f"no experiment {missing[0]} in {folder}",
-                        None, "the experiments are " + ", ".join(by_id))
+                        None, "the experiments are " + ", ".join(e.id for e in found))
     return [by_id[w.upper()] for w in wanted] if wanted else found

@@ -94,9 +94,13 @@ class Cache:
 
     def get(self, job: Job) -> dict | None:
         try:
-            return json.loads(self.path(job).read_text(encoding="utf-8"))["result"]
-        except (OSError, ValueError, KeyError):
+            result = json.loads(self.path(job).read_text(encoding="utf-8"))["result"]
+        except (OSError, ValueError, KeyError, TypeError):
             return None
+        wanted = ("value", "refused") if job.solver == "exact" else ("reward", "success")
+        if not isinstance(result, dict) or not any(k in result for k in wanted):
+            return None                        # damaged: run the job again
+        return result
 
     def put(self, job: Job, result: dict) -> None:
         self.folder.mkdir(parents=True, exist_ok=True)
@@ -139,10 +143,16 @@ def _run(jobs: list[Job], workers: int, dask: str | None):
     else:
         # spawn, not fork: a forked child would inherit numba's running thread pool
         context = multiprocessing.get_context("spawn")
+        failed = None
         with ProcessPoolExecutor(workers, mp_context=context, initializer=_one_thread) as pool:
             futures = {pool.submit(run_job, job): job for job in jobs}
             for future in as_completed(futures):
+                if future.exception() is not None:
+                    failed = failed or future.exception()    # the others still finish
+                    continue
                 yield futures[future], future.result()
+        if failed is not None:
+            raise failed
 
 
 def _one_thread() -> None:

@@ -140,3 +140,30 @@ def test_the_quick_protocol_of_every_experiment(tmp_path, shared_cache, monkeypa
     for eid in ("E1", "E2", "E3", "E4", "E5", "E6", "E7", "E8", "E9", "E10", "E13"):
         assert f"## {eid}:" in readme
     shutil.rmtree(out / "cache")
+
+
+@pytest.mark.parametrize("old, new, words", [
+    ("says: a claim that does not hold}", "says: x, where: {boxs: [2]}}", "'boxs' is not a parameter"),
+    ("says: a claim that does not hold}", "says: x, where: {boxes: [5]}}", "boxes = 5 is not one of"),
+    ("file: e3_actions.png", "file: ../escape.png", "plots"),
+    ("settings: {length: 4,", "settings: {lenght: 4,", "'lenght' is not a planner setting"),
+    ("grid: {boxes: [2, 3]}", "grid: {boxes: []}", "lists no values"),
+])
+def test_names_a_check_or_plot_uses_must_exist(folder, tmp_path, capsys, old, new, words):
+    path = folder / "e3.yaml"
+    text = path.read_text()
+    assert old in text
+    path.write_text(text.replace(old, new))
+    assert run(capsys, folder, tmp_path / "r") == 2
+    err = capsys.readouterr().err
+    assert words in err and f"{path}:" in err
+    assert not (tmp_path / "r" / "README.md").exists()
+
+
+def test_a_damaged_cache_file_is_run_again(folder, tmp_path, capsys):
+    out = tmp_path / "r"
+    assert run(capsys, folder, out, "--workers", "1") == 0
+    first = sorted((out / "cache").iterdir())[0]
+    first.write_text('{"result": 5}')
+    assert run(capsys, folder, out, "--workers", "1") == 0
+    assert '"reward"' in first.read_text() or '"value"' in first.read_text()
