@@ -1,11 +1,15 @@
 """`ipu bench --quick`: every benchmark in small, the report as JSON and as the tables
-of docs/benchmarks.md, the machine named."""
+of docs/benchmarks.md, the machine named (a slow check: it compiles box stacking twice
+in fresh processes)."""
 
 import json
+
+import pytest
 
 from ipu.cli.main import main
 
 
+@pytest.mark.slow
 def test_the_quick_bench_writes_its_report(tmp_path, shared_cache, monkeypatch, capsys):
     monkeypatch.setenv("IPU_CACHE_DIR", str(shared_cache))
     report, tables = tmp_path / "bench.json", tmp_path / "bench.md"
