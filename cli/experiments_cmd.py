@@ -107,13 +107,13 @@ def _check_references(experiment) -> None:
     from dataclasses import fields
 
     from ipu.dsl import SchemaError
-    from ipu.lab.spec import _text
+    from ipu.lab.spec import param_text
     from ipu.runtime.pgi import PGISettings
     spec = experiment.spec
     values = {k: set(v) for k, v in experiment.grid(False).items()}
     for case in spec.cases:
         for k, v in case.items():
-            values.setdefault(k, set()).add(_text(v))
+            values.setdefault(k, set()).add(param_text(v))
 
     def refuse(where, message):
         raise SchemaError(f"{where}: {message}", experiment.spans.get(where),
@@ -124,7 +124,7 @@ def _check_references(experiment) -> None:
         for k, listed in mapping.items():
             if k not in values:
                 refuse(where, f"'{k}' is not a parameter of the grid or the cases")
-            missing = [v for v in listed if _text(v) not in values[k]]
+            missing = [v for v in listed if param_text(v) not in values[k]]
             if missing:
                 refuse(where, f"{k} = {missing[0]} is not one of its values "
                        f"({', '.join(sorted(values[k]))})")

@@ -12,7 +12,7 @@ from pathlib import Path
 
 from ipu.runtime.documents import atomic_write_bytes
 
-from .spec import Check, Experiment, Plot, Setting
+from .spec import Check, Experiment, Plot, Setting, matches, param_text
 
 # Student's t, 97.5% quantile, by degrees of freedom (for the interval over policies).
 T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306,
@@ -54,7 +54,7 @@ def summarize(experiment: Experiment, quick: bool, results: dict, jobs) -> list[
         by_setting.setdefault((job.params, job.solver, job.objective), []).append(result)
     out = []
     for setting in experiment.settings(quick):
-        rows = by_setting.get((tuple(_base(experiment)) + setting.params, setting.solver,
+        rows = by_setting.get((experiment.base_params + setting.params, setting.solver,
                                setting.objective), [])
         s = Summary(setting, len(rows))
         for metric in SHOWN:
@@ -68,17 +68,12 @@ def summarize(experiment: Experiment, quick: bool, results: dict, jobs) -> list[
                 s.halves[metric] = t975(len(values) - 1) * sd / math.sqrt(len(values)) \
                     if len(values) > 1 else float("nan")
         s.history = [r["history"] for r in rows if "history" in r]
-        found = exact.get(tuple(_base(experiment)) + setting.params)
+        found = exact.get(experiment.base_params + setting.params)
         if found is not None:
             s.exact = found.get("value")
             s.exact_note = found.get("refused", "")
         out.append(s)
     return out
-
-
-def _base(experiment):
-    from .sweep import _word
-    return [(k, _word(v)) for k, v in experiment.spec.params.items()]
 
 
 def _field(metric: str) -> str:
@@ -163,9 +158,8 @@ def _linear(check: Check, rows, label) -> list[str]:
 
 def _grows(check: Check, summaries, label) -> tuple[list[str], int]:
     """(what breaks the rule, how many pairs were compared)."""
-    from .spec import _text
     rule, bad, compared = check.grows, [], 0
-    low, high = _text(rule.low), _text(rule.high)
+    low, high = param_text(rule.low), param_text(rule.high)
     pairs: dict = {}
     for s in summaries:
         if not _selected(check, s) or check.metric not in s.means:
@@ -188,9 +182,7 @@ def _grows(check: Check, summaries, label) -> tuple[list[str], int]:
 def _selected(check: Check, s: Summary) -> bool:
     if check.solver and s.setting.solver != check.solver:
         return False
-    from .spec import _text
-    given = dict(s.setting.params)
-    return all(given.get(k) in {_text(v) for v in values} for k, values in check.where.items())
+    return matches(s.setting.params, check.where)
 
 
 def _along_grid(rows: list[Summary]):
@@ -298,10 +290,7 @@ def _history(ax, plot: Plot, summaries: list[Summary]) -> None:
     """The first policy's value (or constraint value) after each iteration."""
     column = 2 if plot.y == "constraint_value" else 1
     for s in summaries:
-        given = dict(s.setting.params)
-        if not s.history or not all(given.get(k) in {str(v).lower() if isinstance(v, bool)
-                                                     else str(v) for v in values}
-                                    for k, values in plot.where.items()):
+        if not s.history or not matches(s.setting.params, plot.where):
             continue
         steps = s.history[0]
         ax.plot([h[0] for h in steps], [h[column] for h in steps], marker=".",

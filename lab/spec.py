@@ -165,7 +165,7 @@ class Experiment:
 
     def grid(self, quick: bool) -> dict[str, list]:
         merged = {**self.spec.grid, **(self.protocol(quick).grid or {})}
-        return {k: list(dict.fromkeys(_text(v) for v in values)) for k, values in merged.items()}
+        return {k: list(dict.fromkeys(param_text(v) for v in values)) for k, values in merged.items()}
 
     def settings(self, quick: bool) -> list[Setting]:
         grid = self.grid(quick)
@@ -174,8 +174,8 @@ class Experiment:
         out = []
         for values, case in itertools.product(itertools.product(*(grid[n] for n in names)),
                                               cases):
-            params = tuple((n, _text(v)) for n, v in zip(names, values))
-            params += tuple((n, _text(v)) for n, v in case.items())
+            params = tuple((n, param_text(v)) for n, v in zip(names, values))
+            params += tuple((n, param_text(v)) for n, v in case.items())
             for solver in self.spec.solvers:
                 objectives = self.spec.objectives if solver == "cpgi" else ["constraint"]
                 out += [Setting(self.id, params, solver, o) for o in objectives]
@@ -186,18 +186,27 @@ class Experiment:
         return [Unit(s, seed, p.episodes) for s in self.settings(quick)
                 for seed in range(p.policies if s.solver != "random" else 1)]
 
+    @property
+    def base_params(self) -> tuple[tuple[str, str], ...]:
+        """The fixed parameters, -p style."""
+        return tuple((k, param_text(v)) for k, v in self.spec.params.items())
+
     def wants_exact(self, setting: Setting) -> bool:
         rule = self.spec.exact
-        if isinstance(rule, bool):
-            return rule
-        given = dict(setting.params)
-        return all(given.get(k) in {_text(v) for v in values} for k, values in rule.items())
+        return rule if isinstance(rule, bool) else matches(setting.params, rule)
 
 
-def _text(value) -> str:
+def param_text(value) -> str:
+    """A parameter's value as -p gives it (bools as true/false)."""
     if isinstance(value, bool):
         return "true" if value else "false"
     return str(value)
+
+
+def matches(params, where: dict) -> bool:
+    """Whether a setting's parameters take one of the listed values of each name."""
+    given = dict(params)
+    return all(given.get(k) in {param_text(v) for v in values} for k, values in where.items())
 
 
 def load_experiment(path: Path) -> Experiment:

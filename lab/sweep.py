@@ -34,7 +34,7 @@ def jobs_of(experiment: Experiment, quick: bool, texts: str) -> list[Job]:
     """Every job of an experiment: its units, and an exact job per setting that wants
     one. ``texts``: the digest of the task's, imports' and preferences' texts."""
     spec, out = experiment.spec, []
-    base = tuple((k, _word(v)) for k, v in spec.params.items())
+    base = experiment.base_params
     settings = tuple(sorted(spec.settings.items()))
     for unit in experiment.units(quick):
         params = base + unit.setting.params
@@ -64,12 +64,6 @@ def _job(experiment, setting: Setting, params, solver, seed, episodes, settings,
 def _codegen() -> str:
     from ipu.compiler.codegen import CODEGEN_VERSION
     return CODEGEN_VERSION
-
-
-def _word(value) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    return str(value)
 
 
 def texts_digest(experiment: Experiment) -> str:
