@@ -19,7 +19,7 @@ import time
 from ipu.compiler import check_task, compile_task
 from ipu.compiler.check import CheckOptions
 from ipu.dsl import load_task_file
-from ipu.runtime.exact import ExactSolver
+from ipu.runtime.exact import solve_exact
 from ipu.runtime.pgi import PGISettings, plan_pgi
 from ipu.runtime.simulate import simulate_graph
 
@@ -50,7 +50,7 @@ def main() -> None:
             result = plan_pgi(model, settings)
             times.append(time.perf_counter() - start)
         stats = simulate_graph(model, result.graph, 1000, 1)
-        exact = ExactSolver(model).solve().value if n in args.exact else None
+        exact = solve_exact(model).value if n in args.exact else None
         gap = f"{100 * (exact - result.value) / exact:.2f}%" if exact else "—"
         print(f"| {n} | {model.compile_s:.2f} | {statistics.median(times):.2f} | "
               f"{result.iterations} | {result.value:.3f} | {stats.mean_discounted_reward:.3f} "

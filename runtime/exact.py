@@ -136,13 +136,94 @@ class ExactSolver:
         return q, kids, chances
 
 
+MAX_DEPTH = 1_000             # steps searched in a task without a horizon
+
+
+class CompiledExactSolver:
+    """ExactSolver's search in numba (runtime/exact_search.py) for a compiled Model: the
+    same values; ``result.policy`` holds the beliefs the optimal policy reaches."""
+
+    def __init__(self, model, max_beliefs: int = 20_000_000):
+        if model.n_uniforms:
+            raise NotDeterministic("the exact solver needs a task whose steps draw no random "
+                                   "numbers (a deterministic model)")
+        from numba import types
+        from numba.typed import Dict
+
+        from .planner import planner_for
+        self.m, self.max_beliefs = model, max_beliefs
+        self.table = planner_for(model).kernel_table
+        self.memo = Dict.empty(types.UniTuple(types.int64, 2), types.UniTuple(types.float64, 2))
+
+    def solve(self) -> ExactResult:
+        from . import exact_search
+        support = initial_support(*self.m.prior_tables(), self.m.sample_initial(1, 0)[0],
+                                  self.m.starts)
+        states = np.ascontiguousarray([s for s, _ in support], np.int32)
+        weights = np.array([p for _, p in support], np.float64)
+        weights /= weights.sum()
+        depth = self.m.horizon + 1 if self.m.horizon else MAX_DEPTH
+        value, status, fault = exact_search.solve(
+            self.table, states, weights, float(self.m.discount), self.m.n_actions,
+            self.max_beliefs, depth, self.memo)
+        if status == exact_search.TOO_DEEP:
+            raise TooBig(f"a belief more than {depth} steps from the start; the exact "
+                         "solver searches tasks whose trials end", "give the task a "
+                         "horizon, or plan with --solver pgi")
+        if status == exact_search.ABORTED:
+            raise TooBig(f"more than {self.max_beliefs:,} beliefs; the task is too big "
+                         "for the exact solver", "make the task smaller, or plan with "
+                         "--solver pgi")
+        if status == exact_search.FAULT:
+            raise RuntimeError(self.m.fault_message(fault))
+        return self._policy(states, weights, value)
+
+    def _policy(self, states, weights, value) -> ExactResult:
+        """The beliefs reached under the optimal policy, in ExactSolver's terms."""
+        from .exact_search import decision
+        root = (tuple(range(len(states))), states.tobytes())
+        policy, values, chances = {}, {}, {}
+        todo = [(np.arange(len(states)), states)]
+        u = np.zeros((len(states), max(1, self.m.n_uniforms)))
+        while todo:
+            ids, s = todo.pop()
+            key = (tuple(ids.tolist()), s.tobytes())
+            if key in policy:
+                continue
+            v, a = decision(self.memo, ids, s)
+            values[key], kids, chance = float(v), {}, {}
+            if a >= 0:
+                nxt, obs, _, status = self.m.step_batch(s, int(a), u[:len(s)])
+                mass = weights[ids].sum()
+                for o in np.unique(obs):
+                    group = obs == o
+                    chance[int(o)] = float(weights[ids[group]].sum() / mass)
+                    run = group & (status == 0)
+                    if run.any():
+                        child = (ids[run], np.ascontiguousarray(nxt[run]))
+                        kids[int(o)] = (tuple(child[0].tolist()), child[1].tobytes())
+                        todo.append(child)
+            policy[key] = (int(a), kids)
+            chances[key] = chance
+        return ExactResult(value, policy, root, len(self.memo), values, chances)
+
+
 def solve_exact(model) -> ExactResult:
-    """The optimal policy: memoised search for a deterministic task, else the layered
-    search over enumerated outcomes (which needs a horizon)."""
+    """The optimal policy: memoised search for a deterministic task (compiled in numba
+    for a compiled Model), else the layered search over enumerated outcomes (which
+    needs a horizon)."""
     if not model.n_uniforms:
+        if _is_compiled(model):
+            return CompiledExactSolver(model).solve()
         return ExactSolver(model).solve()
     from .exact_stochastic import StochasticExactSolver
     return StochasticExactSolver(model).solve()
+
+
+def _is_compiled(model) -> bool:
+    import sys
+    name = getattr(model.kernels, "__name__", None)
+    return name is not None and name in sys.modules
 
 
 def exact_graph(result: ExactResult, model, max_width: int = 10_000):

@@ -62,11 +62,26 @@ def _signatures() -> dict:
     }
 
 
+def exact_signatures() -> dict:
+    """The argument types of runtime/exact_search.py's entry points."""
+    from numba import types
+    i64, f64 = types.int64, types.float64
+    memo = types.DictType(types.UniTuple(i64, 2), types.UniTuple(f64, 2))
+    return {
+        "solve": (types.int64[::1], types.int32[:, ::1], types.float64[::1], f64, i64, i64,
+                  i64, memo),
+        "decision": (memo, types.int64[::1], types.int32[:, ::1]),
+    }
+
+
 def compile_passes() -> None:
     """Compile every entry point now (or load it from numba's cache), so that the first
     plan of any task compiles only that task's kernels."""
+    from . import exact_search
     for name, signature in _signatures().items():
         getattr(passes, name).compile(signature)
+    for name, signature in exact_signatures().items():
+        getattr(exact_search, name).compile(signature)
 
 
 if __name__ == "__main__":

@@ -1,5 +1,5 @@
 """The planning passes are compiled once for every task: what the install step compiles
-covers what planning, simulation and belief tracking call, and a task's kernel table
+covers what planning, simulation, belief tracking and the exact solver call, and a task's kernel table
 is refused when a kernel compiled to another signature."""
 
 import os
@@ -18,16 +18,22 @@ EXERCISE = textwrap.dedent("""
     from ipu.compiler import check_task, compile_task
     from ipu.compiler.check import CheckOptions
     from ipu.dsl import load_task_file
-    from ipu.runtime import passes
+    from ipu.runtime import exact_search, passes
     from ipu.runtime.baselines import simulate_greedy, simulate_random
     from ipu.runtime.execute import ModelWorld
     from ipu.runtime.pgi import PGISettings, plan_pgi
-    from ipu.runtime.planner import ENTRY_POINTS, compile_passes
+    from ipu.runtime.exact import solve_exact
+    from ipu.runtime.planner import ENTRY_POINTS, compile_passes, exact_signatures
     from ipu.runtime.simulate import simulate_graph
     from ipu.runtime.tracking import ParticleBelief
 
     compile_passes()
-    before = {name: len(getattr(passes, name).signatures) for name in ENTRY_POINTS}
+    def counts():
+        return ({name: len(getattr(passes, name).signatures) for name in ENTRY_POINTS}
+                | {name: len(getattr(exact_search, name).signatures)
+                   for name in exact_signatures()})
+
+    before = counts()
 
     def model(path, **params):
         overrides = {k: (str(v), None) for k, v in params.items()}
@@ -46,7 +52,9 @@ EXERCISE = textwrap.dedent("""
         first = int(plan.graph.action[0, 0])
         obs, _, _ = ModelWorld(m, m.sample_initial(1, 0)[0], 0).step(first)
         ParticleBelief(m, 20, 0).update(first, obs)
-    after = {name: len(getattr(passes, name).signatures) for name in ENTRY_POINTS}
+        if not m.n_uniforms:
+            solve_exact(m)
+    after = counts()
     print(before == after, before, after)
 """)
 

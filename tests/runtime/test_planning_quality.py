@@ -5,7 +5,7 @@ its beliefs are fixed (a deterministic task planned on its whole prior)."""
 
 import pytest
 
-from ipu.runtime.exact import ExactSolver
+from ipu.runtime.exact import solve_exact
 from ipu.runtime.pgi import PGISettings, plan_pgi
 
 DEFAULTS = PGISettings()                 # N = M = 15, B = 1000, 30 iterations, seed 0
@@ -14,13 +14,13 @@ DEFAULTS = PGISettings()                 # N = M = 15, B = 1000, 30 iterations, 
 @pytest.mark.parametrize("boxes", [2, 3, 4])
 def test_pgi_finds_the_optimum_of_the_basic_problem(box_model, boxes):
     model = box_model(boxes=boxes)
-    optimum = ExactSolver(model).solve().value
+    optimum = solve_exact(model).value
     assert plan_pgi(model, DEFAULTS).value == pytest.approx(optimum, abs=1e-9)
 
 
 def test_pgi_is_within_half_a_percent_of_the_optimum_at_five_boxes(box_model):
     model = box_model(boxes=5)
-    optimum = ExactSolver(model).solve().value            # 60.1653
+    optimum = solve_exact(model).value            # 60.1653
     value = plan_pgi(model, DEFAULTS).value
     assert optimum * (1 - 0.005) <= value <= optimum + 1e-9
 
@@ -28,7 +28,7 @@ def test_pgi_is_within_half_a_percent_of_the_optimum_at_five_boxes(box_model):
 @pytest.mark.parametrize("height_limit, questions", [(0, 0), (0, 5), (1, 0), (1, 5), (2, 5)])
 def test_pgi_finds_the_optimum_under_a_height_limit(box_model, height_limit, questions):
     model = box_model(boxes=4, height_limit=height_limit, questions=questions)
-    optimum = ExactSolver(model).solve().value
+    optimum = solve_exact(model).value
     assert plan_pgi(model, DEFAULTS).value == pytest.approx(optimum, abs=1e-9)
 
 
