@@ -8,8 +8,8 @@ from pathlib import Path
 
 from ipu.runtime.policy_file import SOLVERS
 
-from .commands import (add_task_options, compile_checked, count, load_checked, seed,
-                       unwritable)
+from .commands import (add_task_options, compile_checked, count, load_checked, seconds,
+                       seed, unwritable)
 from .progress import planning_progress
 from .report import EXIT_OK, bad_input, print_warnings
 
@@ -22,6 +22,11 @@ class BadPlanInput(Exception):
     """(message, hint) for a request the planner cannot serve."""
 
 
+# --solver auto tries the exact search up to this many beliefs (about 25 s on a 2-core
+# machine: 6 boxes need 395,000) before it plans with PGI instead.
+AUTO_EXACT_BELIEFS = 1_000_000
+
+
 # ---------------------------------------------------------------- plan
 
 
@@ -30,10 +35,12 @@ def add_plan(sub) -> None:
                        description="Plan offline with policy graph improvement (pgi), its "
                        "constrained variant (cpgi), the exact solver for small tasks (exact: "
                        "deterministic ones, or stochastic ones with a horizon), or a baseline: the thesis' random useful-action "
-                       "policy (random) or greedy one-step with belief tracking (greedy).",
+                       "policy (random) or greedy one-step with belief tracking (greedy); "
+                       "auto: the exact optimum when the task is deterministic and small "
+                       "enough, else pgi (cpgi with constraints), the reason printed.",
                        epilog="example: ipu plan tasks/box_stacking.yaml -p boxes=6 -o p.json")
     add_task_options(p)
-    p.add_argument("--solver", choices=SOLVERS, default="pgi")
+    p.add_argument("--solver", choices=SOLVERS + ("auto",), default="pgi")
     p.add_argument("--length", type=count(1, 1_000), default=15, metavar="N",
                    help="policy length N: layers of the graph (default 15)")
     p.add_argument("--width", type=count(1, 1_000), default=15, metavar="M",
@@ -44,6 +51,10 @@ def add_plan(sub) -> None:
     p.add_argument("--iterations", type=count(1, 100_000), default=30, metavar="I",
                    help="most improvement iterations; planning stops earlier when the "
                    "value stops rising (default 30)")
+    p.add_argument("--time-limit", type=seconds(0, 31_536_000), default=None,
+                   metavar="S",
+                   help="pgi/cpgi: start no iteration after S seconds and keep the best "
+                   "graph so far (the plan then depends on the machine's speed)")
     p.add_argument("--seed", type=seed, default=0, metavar="S",
                    help="random seed: the same task, settings and seed give the same "
                    "policy (default 0)")
@@ -75,7 +86,8 @@ def _settings(args):
     objective = "reward" if args.solver == "pgi" else args.objective
     return PGISettings(length=args.length, width=args.width, particles=args.particles,
                        iterations=args.iterations, seed=args.seed, periodic=periodic,
-                       objective=objective, evaluation=args.evaluation)
+                       objective=objective, evaluation=args.evaluation,
+                       time_limit=args.time_limit)
 
 
 def run_plan(args) -> int:
@@ -89,6 +101,9 @@ def run_plan(args) -> int:
     model = compile_checked(args, task)
     knowledge = read_knowledge(args.knowledge, model) if args.knowledge else ({}, 0)
     model = apply_knowledge(model, knowledge[0])
+    args.solver_reason = None
+    if args.solver == "auto":
+        args.solver, args.solver_reason = auto_solver(model)
     try:
         settings = _settings(args)
         settings.validate()
@@ -107,13 +122,16 @@ def run_plan(args) -> int:
     except SettingsError as exc:
         return bad_input(str(exc), exc.hint or "see ipu plan --help")
     plan_s = time.perf_counter() - start
+    if args.solver_reason:
+        notes.insert(0, f"solver auto chose {args.solver}: {args.solver_reason}")
     doc = plan_document(args, model, task, settings, graph, value, cvalue, iterations,
                     converged, notes, knowledge)
     if honest is not None:
         doc["value_estimate"] = honest.as_dict()
     from ipu.runtime.policy_file import write_policy
     write_policy(args.output, doc)
-    summary = {"solver": args.solver, "value": value, "iterations": iterations,
+    summary = {"solver": args.solver, "solver_reason": args.solver_reason,
+               "value": value, "iterations": iterations,
                "converged": converged, "plan_s": round(plan_s, 3),
                "compile_s": round(model.compile_s, 3), "policy": args.output,
                "constraint_value": cvalue, "notes": notes,
@@ -151,11 +169,15 @@ def solve(args, model, settings, progress=None):
     from ipu.runtime.evaluation import plan_value
     from ipu.runtime.pgi import plan_pgi
     if args.solver == "exact":
+        auto = bool(getattr(args, "solver_reason", None))
         try:
-            result = solve_exact(model)
+            result = solve_exact(model, AUTO_EXACT_BELIEFS if auto else None)
             graph = exact_graph(result, model)
         except ExactRefused as exc:
-            raise BadPlanInput(str(exc), exc.hint) from None
+            if not auto:
+                raise BadPlanInput(str(exc), exc.hint) from None
+            args.solver, args.solver_reason = "pgi", f"the exact search stopped: {exc}"
+            return solve(args, model, settings, progress)
         notes = [f"the exact optimum over {result.beliefs:,} beliefs"]
         if model.task.constraints:
             notes.append(_ignored_constraints(model, "the exact solver"))
@@ -176,10 +198,28 @@ def solve(args, model, settings, progress=None):
                      "instead (the thesis' fallback)")
     if result.evaluation == "exact":
         notes.append("node values computed exactly over the task's flat model")
+    if result.timed_out:
+        notes.append(f"stopped at the time limit ({settings.time_limit:g} s) after "
+                     f"{result.iterations} iterations with the best graph so far")
     honest = plan_value(model, result, settings)
     cvalue = result.constraint_value if args.solver == "cpgi" else None
     return (result.graph, honest.value, cvalue, result.iterations, result.converged, notes,
             honest)
+
+
+def auto_solver(model) -> tuple[str, str]:
+    """(solver, why) for --solver auto: exact for a deterministic task without
+    constraints (it falls back to pgi when the search passes AUTO_EXACT_BELIEFS),
+    else cpgi for a task with constraints and pgi for the rest."""
+    if model.task.constraints:
+        n = len(model.task.constraints)
+        return "cpgi", (f"the task has {n} constraint{'s' * (n != 1)}, which only the "
+                        "constrained planner keeps")
+    if model.n_uniforms:
+        return "pgi", ("the task's steps draw random numbers, and the exact search over "
+                       "their outcomes is for small tasks with a short horizon")
+    return "exact", (f"the task is deterministic given its hidden values: the optimum, "
+                     f"when the search needs at most {AUTO_EXACT_BELIEFS:,} beliefs")
 
 
 def _ignored_constraints(model, solver) -> str:

@@ -141,9 +141,10 @@ MAX_DEPTH = 1_000             # steps searched in a task without a horizon
 
 class CompiledExactSolver:
     """ExactSolver's search in numba (runtime/exact_search.py) for a compiled Model: the
-    same values; ``result.policy`` holds the beliefs the optimal policy reaches."""
+    same values, found modulo swaps of interchangeable objects (compiler/symmetry.py);
+    ``result.policy`` holds the beliefs the optimal policy reaches."""
 
-    def __init__(self, model, max_beliefs: int = 20_000_000):
+    def __init__(self, model, max_beliefs: int = 20_000_000, symmetry: bool = True):
         if model.n_uniforms:
             raise NotDeterministic("the exact solver needs a task whose steps draw no random "
                                    "numbers (a deterministic model)")
@@ -152,70 +153,113 @@ class CompiledExactSolver:
 
         from .planner import planner_for
         self.m, self.max_beliefs = model, max_beliefs
-        self.table = planner_for(model).kernel_table
+        self.planner = planner_for(model)
         self.memo = Dict.empty(types.UniTuple(types.int64, 2), types.UniTuple(types.float64, 2))
+        self.reading = key_reading(model, symmetry)
+        self.depth = model.horizon + 1 if model.horizon else MAX_DEPTH
 
     def solve(self) -> ExactResult:
-        from . import exact_search
         support = initial_support(*self.m.prior_tables(), self.m.sample_initial(1, 0)[0],
                                   self.m.starts)
         states = np.ascontiguousarray([s for s, _ in support], np.int32)
         weights = np.array([p for _, p in support], np.float64)
-        weights /= weights.sum()
-        depth = self.m.horizon + 1 if self.m.horizon else MAX_DEPTH
+        self.weights = weights / weights.sum()
+        value = self._value(states, self.weights)
+        return self._policy(states, value)
+
+    def _value(self, states, weights) -> float:
+        from . import exact_search
         value, status, fault = exact_search.solve(
-            self.table, states, weights, float(self.m.discount), self.m.n_actions,
-            self.max_beliefs, depth, self.memo)
-        if status == exact_search.TOO_DEEP:
-            raise TooBig(f"a belief more than {depth} steps from the start; the exact "
-                         "solver searches tasks whose trials end", "give the task a "
-                         "horizon, or plan with --solver pgi")
+            self.planner.kernel_table, np.ascontiguousarray(states, np.int32),
+            np.ascontiguousarray(weights), float(self.m.discount), self.m.n_actions,
+            self.max_beliefs, self.depth, self.memo, *self.reading)
         if status == exact_search.ABORTED:
             raise TooBig(f"more than {self.max_beliefs:,} beliefs; the task is too big "
                          "for the exact solver", "make the task smaller, or plan with "
                          "--solver pgi")
+        if status == exact_search.TOO_DEEP:
+            raise TooBig(f"a belief more than {self.depth} steps from the start; the exact "
+                         "solver searches tasks whose trials end", "give the task a "
+                         "horizon, or plan with --solver pgi")
         if status == exact_search.FAULT:
             raise RuntimeError(self.m.fault_message(fault))
-        return self._policy(states, weights, value)
+        return value
 
-    def _policy(self, states, weights, value) -> ExactResult:
-        """The beliefs reached under the optimal policy, in ExactSolver's terms."""
-        from .exact_search import decision
+    def _policy(self, states, value) -> ExactResult:
+        """The beliefs reached under the optimal policy, in ExactSolver's terms. The
+        memo is keyed modulo symmetry, so each action is valued again here from its
+        children's memoised values (the search's rule: the first action that is
+        better by more than 1e-12)."""
         root = (tuple(range(len(states))), states.tobytes())
         policy, values, chances = {}, {}, {}
         todo = [(np.arange(len(states)), states)]
-        u = np.zeros((len(states), max(1, self.m.n_uniforms)))
         while todo:
             ids, s = todo.pop()
             key = (tuple(ids.tolist()), s.tobytes())
             if key in policy:
                 continue
-            v, a = decision(self.memo, ids, s)
-            values[key], kids, chance = float(v), {}, {}
-            if a >= 0:
-                nxt, obs, _, status = self.m.step_batch(s, int(a), u[:len(s)])
-                mass = weights[ids].sum()
-                for o in np.unique(obs):
-                    group = obs == o
-                    chance[int(o)] = float(weights[ids[group]].sum() / mass)
-                    run = group & (status == 0)
-                    if run.any():
-                        child = (ids[run], np.ascontiguousarray(nxt[run]))
-                        kids[int(o)] = (tuple(child[0].tolist()), child[1].tobytes())
-                        todo.append(child)
-            policy[key] = (int(a), kids)
-            chances[key] = chance
+            best, best_a, kids, chance = 0.0, -1, {}, {}
+            for a in range(self.m.n_actions):
+                if not self.planner._legal_all(s, a):
+                    continue
+                q, a_kids, a_chance, children = self._q(ids, s, a)
+                if best_a < 0 or q > best + 1e-12:
+                    best, best_a, kids, chance, chosen = q, a, a_kids, a_chance, children
+            if best_a >= 0:
+                todo.extend(chosen)
+            policy[key], values[key], chances[key] = (best_a, kids), best, chance
         return ExactResult(value, policy, root, len(self.memo), values, chances)
 
+    def _q(self, ids, s, a):
+        u = np.zeros((len(s), max(1, self.m.n_uniforms)))
+        nxt, obs, reward, status = self.m.step_batch(s, a, u)
+        w = self.weights[ids]
+        mass = w.sum()
+        q = float(w @ reward) / mass
+        kids, chance, children = {}, {}, []
+        for o in np.unique(obs):
+            group = obs == o
+            chance[int(o)] = float(w[group].sum() / mass)
+            run = group & (status == 0)
+            if run.any():
+                child = (ids[run], np.ascontiguousarray(nxt[run]))
+                q += float(self.m.discount) * float(w[run].sum() / mass) * self._value(
+                    child[1], self.weights[child[0]])
+                kids[int(o)] = (tuple(child[0].tolist()), child[1].tobytes())
+                children.append(child)
+        return q, kids, chance, children
 
-def solve_exact(model) -> ExactResult:
+
+def key_reading(model, symmetry: bool = True):
+    """(free slots, members' slots, class starts): how runtime/exact_search.py reads a
+    state for a belief's key, with the task's interchangeable objects as classes (none
+    when ``symmetry`` is off or the model carries no task)."""
+    from ipu.compiler.symmetry import interchangeable_objects
+    layout = model.layout
+    classes = interchangeable_objects(model.task) if symmetry and model.task else []
+    slots_of: dict[int, list[int]] = {}
+    for i, (obj, _) in enumerate(layout.slots):
+        slots_of.setdefault(obj, []).append(i)
+    members = [slots_of.get(o, []) for c in classes for o in c]
+    width = max([len(m) for m in members] + [1])
+    table = np.full((len(members), width), -1, np.int64)
+    for row, m in enumerate(members):
+        table[row, :len(m)] = m
+    in_class = {slot for m in members for slot in m}
+    free = np.array([i for i in range(layout.size) if i not in in_class], np.int64)
+    starts = np.cumsum([0] + [len(c) for c in classes]).astype(np.int64)
+    return free, table, starts
+
+
+def solve_exact(model, max_beliefs: int | None = None) -> ExactResult:
     """The optimal policy: memoised search for a deterministic task (compiled in numba
     for a compiled Model), else the layered search over enumerated outcomes (which
-    needs a horizon)."""
+    needs a horizon). ``max_beliefs`` lowers the deterministic search's size limit."""
     if not model.n_uniforms:
+        limit = {} if max_beliefs is None else {"max_beliefs": max_beliefs}
         if _is_compiled(model):
-            return CompiledExactSolver(model).solve()
-        return ExactSolver(model).solve()
+            return CompiledExactSolver(model, **limit).solve()
+        return ExactSolver(model, **limit).solve()
     from .exact_stochastic import StochasticExactSolver
     return StochasticExactSolver(model).solve()
 
@@ -227,7 +271,9 @@ def _is_compiled(model) -> bool:
 
 
 def exact_graph(result: ExactResult, model, max_width: int = 10_000):
-    """The optimal policy as a layered graph: layer t holds the beliefs reachable at t."""
+    """The optimal policy as a layered graph: layer t holds the beliefs reachable at t,
+    those that go on alike (the same action, the same successors for every observation)
+    sharing a node, so the graph is as narrow as the policy allows."""
     from .graph import PolicyGraph
     layers = [[result.root]]
     while True:
@@ -241,27 +287,48 @@ def exact_graph(result: ExactResult, model, max_width: int = 10_000):
         if not following:
             break
         layers.append(following)
-    width = max(len(layer) for layer in layers)
+    node_of = _shared_nodes(result, layers)
+    width = max(max(node_of[t].values()) + 1 for t in range(len(layers)))
     if width > max_width:
-        raise TooBig(f"the optimal policy has {width:,} beliefs at one time step, more "
+        raise TooBig(f"the optimal policy needs {width:,} nodes at one time step, more "
                      f"than a graph of width {max_width:,}", "make the task smaller, or "
                      "plan with --solver pgi")
     N = len(layers)
     action = np.zeros((N, width), np.int32)
     nxt = np.zeros((N, width, model.n_obs), np.int32)
     value, reach = np.zeros((N, width)), np.zeros((N, width))
-    reach[0, 0] = 1.0
+    weighted = np.zeros((N, width))
+    belief_reach = {result.root: 1.0}
     for t, layer in enumerate(layers):
-        index_next = {key: i for i, key in enumerate(layers[t + 1])} if t + 1 < N else {}
-        for i, key in enumerate(layer):
+        for key in layer:
+            i = node_of[t][key]
             a, kids = result.policy[key]
             action[t, i] = max(a, 0)
-            value[t, i] = result.values.get(key, 0.0)
+            r = belief_reach.get(key, 0.0)
+            reach[t, i] += r
+            weighted[t, i] += r * result.values.get(key, 0.0)
             chances = result.chances.get(key, {})
             for obs, child in kids.items():
-                nxt[t, i, obs] = j = index_next.get(child, 0)
-                if child in index_next:
+                if t + 1 < N and child in node_of[t + 1]:
+                    nxt[t, i, obs] = node_of[t + 1][child]
                     # as PGI's reach: the discounted chance of visiting the node, which
                     # the executor needs to be positive to follow an edge without replanning
-                    reach[t + 1, j] += reach[t, i] * model.discount * chances.get(obs, 0.0)
+                    belief_reach[child] = (belief_reach.get(child, 0.0)
+                                           + r * model.discount * chances.get(obs, 0.0))
+    np.divide(weighted, reach, out=value, where=reach > 0)
     return PolicyGraph(action, nxt, value, reach, False)
+
+
+def _shared_nodes(result: ExactResult, layers) -> list[dict]:
+    """Per layer, belief -> node index; from the last layer up, beliefs with the same
+    action and the same successor nodes share one node."""
+    node_of: list[dict] = [{} for _ in layers]
+    for t in range(len(layers) - 1, -1, -1):
+        nodes: dict = {}
+        for key in layers[t]:
+            a, kids = result.policy[key]
+            below = node_of[t + 1] if t + 1 < len(layers) else {}
+            shape = (a, tuple(sorted((obs, below[child]) for obs, child in kids.items()
+                                     if child in below)))
+            node_of[t][key] = nodes.setdefault(shape, len(nodes))
+    return node_of

@@ -28,21 +28,58 @@ TOO_DEEP = -3                 # a belief deeper than max_depth steps from the st
 
 
 @njit(cache=True)
-def belief_key(ids, states):
-    """Two independent 64-bit hashes of (ids, states): the memo key of a belief."""
-    h1 = np.uint64(14695981039346656037)
-    h2 = np.uint64(0x9E3779B97F4A7C15)
-    p1 = np.uint64(1099511628211)
-    p2 = np.uint64(0xBF58476D1CE4E5B9)
-    for i in range(ids.shape[0]):
-        x = np.uint64(ids[i]) + np.uint64(0x632BE59BD9B4E019)
-        h1 = (h1 ^ x) * p1
-        h2 = (h2 ^ (h2 >> np.uint64(31)) ^ x) * p2
-        for v in states[i]:
-            y = np.uint64(np.uint32(v))
-            h1 = (h1 ^ y) * p1
-            h2 = (h2 ^ (h2 >> np.uint64(31)) ^ y) * p2
-    return (np.int64(h1), np.int64(h2))
+def _mix(x):
+    """splitmix64's finaliser: every input bit reaches every output bit."""
+    x = (x ^ (x >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    x = (x ^ (x >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return x ^ (x >> np.uint64(31))
+
+
+@njit(cache=True)
+def _absorb(h, v, salt):
+    return _mix(h ^ (np.uint64(np.uint32(v)) + salt))
+
+
+@njit(cache=True)
+def belief_key(states, ids, wbits, free, members, cls_start):
+    """The memo key of the belief of ``states`` (row i weighs ``wbits[ids[i]]``, the bits
+    of its prior weight):
+    two 64-bit hashes of the multiset of (state, weight), each state read with the
+    interchangeable objects of every class put in one order. The order sorts a class's
+    members by a hash of their values over the whole belief, so beliefs that differ by
+    a swap of interchangeable objects mostly share a key; ties are broken by object
+    index, which may leave two such beliefs apart (the search is slower, not wrong)."""
+    k = ids.shape[0]
+    n_members = members.shape[0]
+    sig = np.zeros(n_members, np.uint64)
+    for m in range(n_members):
+        for i in range(k):
+            h = np.uint64(0x51AF)
+            for slot in members[m]:
+                if slot >= 0:
+                    h = _absorb(h, states[i, slot], np.uint64(0x9E3779B97F4A7C15))
+            sig[m] += _mix(h ^ wbits[ids[i]])
+    order = np.arange(n_members)
+    for c in range(cls_start.shape[0] - 1):
+        for x in range(cls_start[c] + 1, cls_start[c + 1]):        # insertion sort
+            y = x
+            while y > cls_start[c] and sig[order[y - 1]] > sig[order[y]]:
+                order[y - 1], order[y] = order[y], order[y - 1]
+                y -= 1
+    key1, key2 = np.uint64(k), np.uint64(k) * np.uint64(0x2545F4914F6CDD1D)
+    salt1, salt2 = np.uint64(0x632BE59BD9B4E019), np.uint64(0x8CB92BA72F3D8DD7)
+    for i in range(k):
+        s = states[i]
+        h1, h2 = np.uint64(1), np.uint64(2)
+        for slot in free:
+            h1, h2 = _absorb(h1, s[slot], salt1), _absorb(h2, s[slot], salt2)
+        for j in range(n_members):
+            for slot in members[order[j]]:
+                if slot >= 0:
+                    h1, h2 = _absorb(h1, s[slot], salt1), _absorb(h2, s[slot], salt2)
+        key1 += _mix(h1 ^ wbits[ids[i]])
+        key2 += _mix(h2 ^ (wbits[ids[i]] * np.uint64(0xFF51AFD7ED558CCD)))
+    return (np.int64(key1), np.int64(key2))
 
 
 @njit(cache=True)
@@ -54,9 +91,13 @@ def _legal_everywhere(kernels, states, k, a):
 
 
 @njit(cache=True)
-def solve(kernels, states, w0, gamma, n_actions, limit, max_depth, memo):
+def solve(kernels, states, w0, gamma, n_actions, limit, max_depth, memo, free, members,
+          cls_start):
     """The optimal value of the belief of all ``states`` (weights ``w0``), filling
     ``memo`` (a belief's key -> (value, action)); returns (value, status, fault).
+    ``free``, ``members`` and ``cls_start`` say how states are read for the key
+    (belief_key): the slots outside any class, each member's slots, and where each
+    class of interchangeable objects starts in ``members``.
 
     V(b) = max over the actions legal in every state of b of
     sum_o P(o | b, a) (r + gamma V(b_o)), searched depth first. numba cannot cache a
@@ -81,6 +122,7 @@ def solve(kernels, states, w0, gamma, n_actions, limit, max_depth, memo):
     pending = np.zeros(D)                  # P(o | b, a) of the child being searched
     keys = np.empty((D, 2), np.int64)
     u = np.zeros(1)
+    wbits = w0.view(np.uint64)
 
     for i in range(P):
         ids[0, i] = i
@@ -91,7 +133,7 @@ def solve(kernels, states, w0, gamma, n_actions, limit, max_depth, memo):
     returned = 0.0
     while True:
         if entering:
-            k = belief_key(ids[d, :n[d]], beliefs[d, :n[d]])
+            k = belief_key(beliefs[d, :n[d]], ids[d, :n[d]], wbits, free, members, cls_start)
             if k in memo:
                 returned = memo[k][0]
                 entering = False
@@ -164,14 +206,3 @@ def solve(kernels, states, w0, gamma, n_actions, limit, max_depth, memo):
         if found:
             d += 1
             entering = True
-
-
-@njit(cache=True)
-def decision(memo, ids, states):
-    """(value, action) the search stored for a belief; action -1 when it has none (no
-    action legal), -2 when the belief was never searched."""
-    key = belief_key(ids, states)
-    if key in memo:
-        v, a = memo[key]
-        return v, np.int64(a)
-    return 0.0, np.int64(-2)

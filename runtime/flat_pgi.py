@@ -28,11 +28,12 @@ class FlatPlan:
     converged: bool
     plan_s: float
     history: list
+    timed_out: bool = False
 
 
 def plan_flat_pgi(flat, length: int, width: int, iterations: int, seed: int,
                   periodic: bool, epsilon: float = 1e-6, patience: int = 5,
-                  progress=None) -> FlatPlan:
+                  progress=None, time_limit: float | None = None) -> FlatPlan:
     start = time.perf_counter()
     # the graph's alpha vectors are sparse-times-dense products: no Perseus limit, only
     # the flat model's (pgi.EXACT_STATES)
@@ -44,7 +45,7 @@ def plan_flat_pgi(flat, length: int, width: int, iterations: int, seed: int,
     # alpha always holds the current graph's values: evaluated here and after each
     # backward pass (seeding changes beliefs, not the graph)
     alpha = evaluate(d, action, nxt, periodic, np.zeros((length, width, S)))
-    best, best_value, history, stall = None, -np.inf, [], 0
+    best, best_value, history, stall, timed_out = None, -np.inf, [], 0, False
     for it in range(1, iterations + 1):
         beliefs = forward(d, action, nxt, periodic)
         _seed_unused(d, action, beliefs, rng)
@@ -60,13 +61,17 @@ def plan_flat_pgi(flat, length: int, width: int, iterations: int, seed: int,
         stall = stall + 1 if abs(gain) < epsilon else 0
         if stall >= patience:
             break
+        timed_out = (time_limit is not None and it < iterations
+                     and time.perf_counter() - start >= time_limit)
+        if timed_out:
+            break
     action, nxt, alpha = best
     visits = forward(d, action, nxt, periodic)
     values = np.array([[beliefs_value(b, alpha[l, q]) for q, b in enumerate(layer)]
                        for l, layer in enumerate(visits)])
     graph = PolicyGraph(action, nxt, values, visits.sum(axis=2), periodic)
     return FlatPlan(graph, best_value, len(history), stall >= patience,
-                    time.perf_counter() - start, history)
+                    time.perf_counter() - start, history, timed_out)
 
 
 def beliefs_value(b, alpha_q) -> float:

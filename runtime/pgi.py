@@ -57,6 +57,7 @@ class PGISettings:
     fallback_after: int = 3          # constraint objective: iterations with no feasible root
     exact_prior: bool = True         # deterministic task, small prior: plan on all of it
     evaluation: str = "auto"         # rollout | exact (flat model) | auto (see plan_pgi)
+    time_limit: float | None = None  # seconds: no iteration starts after this
 
     def validate(self) -> None:
         for name in ("length", "width", "particles", "iterations"):
@@ -72,6 +73,10 @@ class PGISettings:
         if self.evaluation not in EVALUATIONS:
             raise SettingsError(f"unknown evaluation '{self.evaluation}'; use "
                                 + ", ".join(EVALUATIONS))
+        if self.time_limit is not None and not self.time_limit > 0:
+            raise SettingsError(f"a time limit must be more than 0 seconds, not "
+                                f"{self.time_limit:g}", "give the seconds planning may take, "
+                                "e.g. --time-limit 30")
         if self.evaluation == "exact" and self.objective != "reward":
             raise SettingsError("exact (flat-model) evaluation plans for reward only",
                                 "use --evaluation rollout with constraints")
@@ -88,6 +93,7 @@ class PlanResult:
     history: list = field(default_factory=list)      # (iteration, value, cvalue, changed)
     fell_back: bool = False                          # constraints unsatisfiable: reward used
     evaluation: str = "rollout"                      # how node values were computed
+    timed_out: bool = False                          # stopped by settings.time_limit
 
 
 def plan_pgi(model, settings: PGISettings, progress=None, initial=None) -> PlanResult:
@@ -128,7 +134,7 @@ def plan_pgi(model, settings: PGISettings, progress=None, initial=None) -> PlanR
     runner_up: dict = {}                 # (layer, node) -> its second-best action
     p = planner_for(model)
     has_goal = bool(getattr(model, "has_goal", True))
-    converged = False
+    converged = timed_out = False
     for it in range(1, settings.iterations + 1):
         seed = settings.seed * 1_000_003 + it
         fwd = p.forward(S0, W0, graph.action, graph.next, periodic, periods, gamma, seed,
@@ -152,10 +158,20 @@ def plan_pgi(model, settings: PGISettings, progress=None, initial=None) -> PlanR
         if stall >= settings.patience:
             converged = True
             break
+        if out_of_time(settings, start) and it < settings.iterations:
+            timed_out = True
+            break
     value, cvalue = best_key[1], best_key[0]
     measure_reach(model, best, S0, W0, settings.seed, periods)
     return PlanResult(best, value, cvalue, len(history), converged,
-                      time.perf_counter() - start, history, fell_back)
+                      time.perf_counter() - start, history, fell_back, timed_out=timed_out)
+
+
+def out_of_time(settings: PGISettings, start: float) -> bool:
+    """Whether the time limit has passed (checked between iterations: the iteration
+    under way when it passes is finished, and the best graph so far returned)."""
+    return (settings.time_limit is not None
+            and time.perf_counter() - start >= settings.time_limit)
 
 
 def _require_a_legal_action(model, settings, initial) -> None:
@@ -191,9 +207,10 @@ def _plan_flat(model, flat, settings, progress) -> PlanResult:
     from .flat_pgi import plan_flat_pgi, to_model_graph
     plan = plan_flat_pgi(flat, settings.length, settings.width, settings.iterations,
                          settings.seed, _periodic(model, settings), settings.epsilon,
-                         settings.patience, progress)
+                         settings.patience, progress, settings.time_limit)
     return PlanResult(to_model_graph(plan, flat, model), plan.value, 0.0, plan.iterations,
-                      plan.converged, plan.plan_s, plan.history, evaluation="exact")
+                      plan.converged, plan.plan_s, plan.history, evaluation="exact",
+                      timed_out=plan.timed_out)
 
 
 def measure_reach(model, graph: PolicyGraph, S0, W0, seed: int, periods: int = 0) -> None:

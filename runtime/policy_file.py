@@ -83,6 +83,7 @@ class SettingsDoc(_Doc):
     fallback_after: Annotated[int, Field(ge=1, le=1_000_000)] = 3
     exact_prior: bool = True
     evaluation: Literal["auto", "rollout", "exact"] = "auto"
+    time_limit: Annotated[float, Field(gt=0, allow_inf_nan=False)] | None = None
     prefs: str | None = None
 
 
