@@ -231,8 +231,9 @@ class CompiledExactSolver:
 
 
 def key_reading(model, symmetry: bool = True):
-    """(free slots, members' slots, class starts): how runtime/exact_search.py reads a
-    state for a belief's key, with the task's interchangeable objects as classes (none
+    """(free slots, members' slots, class starts, action's member, action on another
+    member): how runtime/exact_search.py reads a state for a belief's key and which
+    actions mirror each other, with the task's interchangeable objects as classes (none
     when ``symmetry`` is off or the model carries no task)."""
     from ipu.compiler.symmetry import interchangeable_objects
     layout = model.layout
@@ -248,7 +249,38 @@ def key_reading(model, symmetry: bool = True):
     in_class = {slot for m in members for slot in m}
     free = np.array([i for i in range(layout.size) if i not in in_class], np.int64)
     starts = np.cumsum([0] + [len(c) for c in classes]).astype(np.int64)
-    return free, table, starts
+    return (free, table, starts) + _mirror_tables(model, classes)
+
+
+def _mirror_tables(model, classes):
+    """act_member[a]: the member row of action a's one class-member argument (-1 when
+    it has none or several); swap_to[a, row]: a with that argument replaced by the
+    member of that row (-1 when no such ground action exists or the class differs)."""
+    task = model.task
+    ground = task.ground_actions if classes else []
+    n_rows = sum(len(c) for c in classes)
+    act_member = np.full(model.n_actions, -1, np.int64)
+    swap_to = np.full((model.n_actions, n_rows), -1, np.int64)
+    row_of, class_rows = {}, []
+    for c in classes:
+        class_rows.append(list(range(len(row_of), len(row_of) + len(c))))
+        for obj in c:
+            row_of[obj] = len(row_of)
+    obj_of = {row: obj for obj, row in row_of.items()}
+    index = {(g.schema, g.args): i for i, g in enumerate(ground)}
+    for a, g in enumerate(ground):
+        sources = [src for _, src in task.actions[g.schema].params]
+        places = [i for i, (v, src) in enumerate(zip(g.args, sources))
+                  if src.type_name and v in row_of]
+        if len(places) != 1:
+            continue
+        row = row_of[g.args[places[0]]]
+        act_member[a] = row
+        for other in next(rows for rows in class_rows if row in rows):
+            args = list(g.args)
+            args[places[0]] = obj_of[other]
+            swap_to[a, other] = index.get((g.schema, tuple(args)), -1)
+    return act_member, swap_to
 
 
 def solve_exact(model, max_beliefs: int | None = None) -> ExactResult:

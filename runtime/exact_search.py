@@ -41,6 +41,68 @@ def _absorb(h, v, salt):
 
 
 @njit(cache=True)
+def _signatures(states, ids, wbits, members):
+    """Per member object, a hash of the multiset of (its values, weight) over the belief:
+    equal for two members that a swap leaving the belief alone exchanges."""
+    sig = np.zeros(members.shape[0], np.uint64)
+    for m in range(members.shape[0]):
+        for i in range(ids.shape[0]):
+            h = np.uint64(0x51AF)
+            for slot in members[m]:
+                if slot >= 0:
+                    h = _absorb(h, states[i, slot], np.uint64(0x9E3779B97F4A7C15))
+            sig[m] += _mix(h ^ wbits[ids[i]])
+    return sig
+
+
+@njit(cache=True)
+def _plain_hash(states, ids, wbits, slot_of):
+    """Two hashes of the multiset of (state, weight), slot j of a state read from slot
+    ``slot_of[j]`` (a swap of two objects, or none)."""
+    h_sum1, h_sum2 = np.uint64(0), np.uint64(0)
+    for i in range(ids.shape[0]):
+        h1, h2 = np.uint64(3), np.uint64(4)
+        for j in range(slot_of.shape[0]):
+            v = states[i, slot_of[j]]
+            h1 = _absorb(h1, v, np.uint64(0x632BE59BD9B4E019))
+            h2 = _absorb(h2, v, np.uint64(0x8CB92BA72F3D8DD7))
+        h_sum1 += _mix(h1 ^ wbits[ids[i]])
+        h_sum2 += _mix(h2 ^ (wbits[ids[i]] * np.uint64(0xFF51AFD7ED558CCD)))
+    return h_sum1, h_sum2
+
+
+@njit(cache=True)
+def representatives(states, ids, wbits, members, cls_start, rep):
+    """rep[m]: the first member of m's class whose swap with m leaves the belief as it
+    is (m itself when none does). Taking an action on m is then worth what taking it on
+    rep[m] is, and the search values only one of them."""
+    n_members = members.shape[0]
+    if n_members == 0:
+        return
+    sig = _signatures(states, ids, wbits, members)
+    identity = np.arange(states.shape[1])
+    plain = (np.uint64(0), np.uint64(0))
+    have_plain = False
+    for c in range(cls_start.shape[0] - 1):
+        for m in range(cls_start[c], cls_start[c + 1]):
+            rep[m] = m
+            for r in range(cls_start[c], m):
+                if rep[r] != r or sig[r] != sig[m]:
+                    continue
+                if not have_plain:
+                    plain = _plain_hash(states, ids, wbits, identity)
+                    have_plain = True
+                swapped = identity.copy()
+                for j in range(members.shape[1]):
+                    a, b = members[r, j], members[m, j]
+                    if a >= 0:
+                        swapped[a], swapped[b] = b, a
+                if _plain_hash(states, ids, wbits, swapped) == plain:
+                    rep[m] = r
+                    break
+
+
+@njit(cache=True)
 def belief_key(states, ids, wbits, free, members, cls_start):
     """The memo key of the belief of ``states`` (row i weighs ``wbits[ids[i]]``, the bits
     of its prior weight):
@@ -51,14 +113,7 @@ def belief_key(states, ids, wbits, free, members, cls_start):
     index, which may leave two such beliefs apart (the search is slower, not wrong)."""
     k = ids.shape[0]
     n_members = members.shape[0]
-    sig = np.zeros(n_members, np.uint64)
-    for m in range(n_members):
-        for i in range(k):
-            h = np.uint64(0x51AF)
-            for slot in members[m]:
-                if slot >= 0:
-                    h = _absorb(h, states[i, slot], np.uint64(0x9E3779B97F4A7C15))
-            sig[m] += _mix(h ^ wbits[ids[i]])
+    sig = _signatures(states, ids, wbits, members)
     order = np.arange(n_members)
     for c in range(cls_start.shape[0] - 1):
         for x in range(cls_start[c] + 1, cls_start[c + 1]):        # insertion sort
@@ -83,6 +138,13 @@ def belief_key(states, ids, wbits, free, members, cls_start):
 
 
 @njit(cache=True)
+def _mirrored(a, act_member, swap_to, rep):
+    """Action a is worth the same action on an earlier, interchangeable member."""
+    m = act_member[a]
+    return m >= 0 and rep[m] != m and swap_to[a, rep[m]] >= 0
+
+
+@njit(cache=True)
 def _legal_everywhere(kernels, states, k, a):
     for i in range(k):
         if not legal(kernels, states[i], a):
@@ -92,12 +154,15 @@ def _legal_everywhere(kernels, states, k, a):
 
 @njit(cache=True)
 def solve(kernels, states, w0, gamma, n_actions, limit, max_depth, memo, free, members,
-          cls_start):
+          cls_start, act_member, swap_to):
     """The optimal value of the belief of all ``states`` (weights ``w0``), filling
     ``memo`` (a belief's key -> (value, action)); returns (value, status, fault).
     ``free``, ``members`` and ``cls_start`` say how states are read for the key
     (belief_key): the slots outside any class, each member's slots, and where each
-    class of interchangeable objects starts in ``members``.
+    class of interchangeable objects starts in ``members``. ``act_member[a]`` is the
+    member action a takes as its one class-member argument (-1: none or several) and
+    ``swap_to[a, m]`` the same action on member m (-1: there is none): an action on a
+    member whose swap with an earlier one leaves the belief alone is not searched.
 
     V(b) = max over the actions legal in every state of b of
     sum_o P(o | b, a) (r + gamma V(b_o)), searched depth first. numba cannot cache a
@@ -121,6 +186,7 @@ def solve(kernels, states, w0, gamma, n_actions, limit, max_depth, memo, free, m
     best_a = np.zeros(D, np.int64)
     pending = np.zeros(D)                  # P(o | b, a) of the child being searched
     keys = np.empty((D, 2), np.int64)
+    rep = np.empty((D, members.shape[0]), np.int64)
     u = np.zeros(1)
     wbits = w0.view(np.uint64)
 
@@ -145,6 +211,8 @@ def solve(kernels, states, w0, gamma, n_actions, limit, max_depth, memo, free, m
             if len(memo) >= limit:
                 return 0.0, ABORTED, 0
             keys[d, 0], keys[d, 1] = k
+            representatives(beliefs[d, :n[d]], ids[d, :n[d]], wbits, members, cls_start,
+                            rep[d])
             best[d], best_a[d], action[d] = 0.0, -1, -1
             group[d] = n[d]                 # no action under way: take the next one
         entering = False
@@ -154,7 +222,8 @@ def solve(kernels, states, w0, gamma, n_actions, limit, max_depth, memo, free, m
             if action[d] >= 0 and (best_a[d] < 0 or q[d] > best[d] + 1e-12):
                 best[d], best_a[d] = q[d], action[d]
             a = action[d] + 1
-            while a < n_actions and not _legal_everywhere(kernels, beliefs[d], k_d, a):
+            while a < n_actions and (_mirrored(a, act_member, swap_to, rep[d]) or
+                                     not _legal_everywhere(kernels, beliefs[d], k_d, a)):
                 a += 1
             if a == n_actions:
                 memo[(keys[d, 0], keys[d, 1])] = (best[d], np.float64(best_a[d]))

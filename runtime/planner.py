@@ -69,7 +69,8 @@ def exact_signatures() -> dict:
     memo = types.DictType(types.UniTuple(i64, 2), types.UniTuple(f64, 2))
     return {
         "solve": (types.int64[::1], types.int32[:, ::1], types.float64[::1], f64, i64, i64,
-                  i64, memo, types.int64[::1], types.int64[:, ::1], types.int64[::1]),
+                  i64, memo, types.int64[::1], types.int64[:, ::1], types.int64[::1],
+                  types.int64[::1], types.int64[:, ::1]),
     }
 
 
