@@ -2,8 +2,9 @@
 
     .venv/bin/python bench/bench_pgi_gap.py [--boxes 4 5 6] [--seeds 4]
 
-For each n: the exact optimum (runtime/exact.py) and the number of beliefs its policy
-reaches at each time step (does the optimal policy fit a graph of width 15?), then PGI
+For each n: the exact optimum (runtime/exact.py) and the nodes per time step of the
+optimal policy's graph (beliefs that go on alike share a node: does the optimal policy
+fit a graph of width 15?), then PGI
 with the thesis' settings (N = M = 15, B = 1000, 30 iterations) and with one setting
 changed at a time: 100 iterations (is the search still moving?), width 30 and 60
 (room for alternatives), length 20, for seeds 0..SEEDS-1. Up to 10 boxes PGI plans on
@@ -33,8 +34,8 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=4)
     args = ap.parse_args()
     rows = []
-    print("| n | exact optimum | beliefs searched | solve s | beliefs per time step "
-          "under the optimal policy |")
+    print("| n | exact optimum | beliefs searched | solve s | nodes per time step "
+          "of the optimal policy |")
     print("|---|---:|---:|---:|---|")
     for n in args.boxes:
         model = model_for(n)

@@ -22,8 +22,8 @@ class BadPlanInput(Exception):
     """(message, hint) for a request the planner cannot serve."""
 
 
-# --solver auto tries the exact search up to this many beliefs (about 25 s on a 2-core
-# machine: 6 boxes need 395,000) before it plans with PGI instead.
+# --solver auto tries the exact search up to this many beliefs (9 boxes need 684,000,
+# about 90 s on a 2-core machine) before it plans with PGI instead.
 AUTO_EXACT_BELIEFS = 1_000_000
 
 

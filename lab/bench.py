@@ -166,7 +166,7 @@ PARTS = ("compile", "step", "planning", "pomdp")
 def run_all(quick: bool, runs: int, progress=print, parts=PARTS) -> dict:
     """The benchmarks named in ``parts``; ``quick`` a small version of each (tests)."""
     boxes = [2, 3] if quick else list(range(2, 11))
-    exact_up_to = 3 if quick else 6
+    exact_up_to = 3 if quick else 9
     report = {"machine": machine(), "runs": runs, "quick": quick}
     if "compile" in parts:
         progress("compile")
