@@ -96,7 +96,8 @@ def run_run(args) -> int:
     show = _steps(None if args.json else _printer(model), frames,
                   log.write if log else None)
     try:
-        trial = execute(model, graph, world, user, settings, args.seed, on_step=show)
+        trial = execute(model, graph, world, user, settings, args.seed, on_step=show,
+                        replan_exact=doc["solver"]["name"] == "exact")
     except KeyboardInterrupt:
         return _interrupted(world, log)
     except ImpossibleHistory as exc:

@@ -158,11 +158,17 @@ class CompiledExactSolver:
         self.reading = key_reading(model, symmetry)
         self.depth = model.horizon + 1 if model.horizon else MAX_DEPTH
 
-    def solve(self) -> ExactResult:
-        support = initial_support(*self.m.prior_tables(), self.m.sample_initial(1, 0)[0],
-                                  self.m.starts)
-        states = np.ascontiguousarray([s for s, _ in support], np.int32)
-        weights = np.array([p for _, p in support], np.float64)
+    def solve(self, initial=None) -> ExactResult:
+        """The optimum from the task's initial belief, or from ``initial`` = (states,
+        weights), a tracked belief (replanning during a trial)."""
+        if initial is None:
+            support = initial_support(*self.m.prior_tables(),
+                                      self.m.sample_initial(1, 0)[0], self.m.starts)
+            states = np.ascontiguousarray([s for s, _ in support], np.int32)
+            weights = np.array([p for _, p in support], np.float64)
+        else:
+            states = np.ascontiguousarray(initial[0], np.int32)
+            weights = np.asarray(initial[1], np.float64)
         self.weights = weights / weights.sum()
         value = self._value(states, self.weights)
         return self._policy(states, value)

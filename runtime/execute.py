@@ -98,9 +98,14 @@ class Trial:
         return sum(1 for s in self.steps if not s.get("answered", True))
 
 
+REPLAN_EXACT_BELIEFS = 1_000_000
+
+
 def execute(model, graph, world, user, settings: PGISettings, seed: int = 0,
-            max_steps: int | None = None, on_step=None) -> Trial:
-    """Run one trial. ``settings`` are used for replanning; ``on_step(record)`` sees
+            max_steps: int | None = None, on_step=None, replan_exact: bool = False) -> Trial:
+    """Run one trial. ``settings`` are used for replanning (with ``replan_exact``, a
+    deterministic task replans with the exact search from the tracked belief when it
+    needs at most REPLAN_EXACT_BELIEFS beliefs); ``on_step(record)`` sees
     each step as it happens. A world's stop or a replanning that finds no legal action
     ends the trial with ``Trial.stopped`` set instead of raising."""
     belief = ParticleBelief(model, settings.particles, seed)
@@ -113,7 +118,8 @@ def execute(model, graph, world, user, settings: PGISettings, seed: int = 0,
             why = "the next action is not legal in every state the belief allows"
         if why is not None:
             try:
-                graph = _replan(model, belief, settings, seed + 1 + trial.replans)
+                graph = _replan(model, belief, settings, seed + 1 + trial.replans,
+                                replan_exact)
             except SettingsError as exc:
                 trial.stopped = f"replanning after {why}: {exc}; {_state_text(model, belief)}"
                 break
@@ -178,11 +184,20 @@ def _advance(graph, layer, q, obs):
     return (layer + 1) % graph.length, int(graph.next[layer, q, obs])
 
 
-def _replan(model, belief, settings: PGISettings, seed: int):
+def _replan(model, belief, settings: PGISettings, seed: int, exact: bool = False):
     S, W = belief.particles()
     running = S[:, model.layout.status] == RUNNING      # a finished particle has no future
     if running.any():
         S, W = S[running], W[running] / W[running].sum()
+    if exact and not model.n_uniforms:
+        from .exact import CompiledExactSolver, ExactRefused, exact_graph
+        try:
+            solver = CompiledExactSolver(model, max_beliefs=REPLAN_EXACT_BELIEFS)
+            result = solver.solve(initial=(S, W))
+            if result.policy[result.root][0] >= 0:
+                return exact_graph(result, model)
+        except ExactRefused:
+            pass                      # too big from here: PGI plans the rest (or says why not)
     replan = PGISettings(**{**settings.__dict__, "seed": seed})
     return plan_pgi(model, replan, initial=(S, W)).graph
 

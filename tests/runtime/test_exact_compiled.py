@@ -53,3 +53,29 @@ def test_a_start_condition_conditions_the_compiled_search(shared_cache):
 def test_the_compiled_search_stops_at_its_size_limit(box_model):
     with pytest.raises(TooBig, match="more than 100 beliefs"):
         CompiledExactSolver(box_model(boxes=4), max_beliefs=100).solve()
+
+
+def test_a_trial_of_an_exact_policy_replans_exactly_from_its_belief(box_model, monkeypatch):
+    import numpy as np
+
+    from ipu.runtime import execute as executor
+    from ipu.runtime.graph import PolicyGraph
+    from ipu.runtime.pgi import PGISettings
+    from ipu.runtime.users import TruthfulUser
+
+    model = box_model(boxes=4)
+    full = exact_graph(CompiledExactSolver(model).solve(), model)
+    # only the first layer: the trial must replan after one action
+    first = PolicyGraph(full.action[:1].copy(), full.next[:1].copy(), full.value[:1].copy(),
+                        full.reach[:1].copy(), False)
+    monkeypatch.setattr(executor, "plan_pgi", lambda *a, **k: pytest.fail("PGI replanned"))
+    for seed in range(4):
+        state = model.sample_initial(1, seed)[0]
+        whole = executor.execute(model, full, executor.ModelWorld(model, state, seed),
+                                 TruthfulUser(), PGISettings(), seed)
+        cut = executor.execute(model, first, executor.ModelWorld(model, state, seed),
+                               TruthfulUser(), PGISettings(), seed, replan_exact=True)
+        assert cut.replans == 1 and whole.replans == 0 and cut.success
+        assert cut.discounted_reward == pytest.approx(whole.discounted_reward)
+        assert [s["action"] for s in cut.steps] == [s["action"] for s in whole.steps]
+        assert np.isfinite(cut.discounted_reward)
