@@ -107,21 +107,63 @@ def forward(d: _Model, action, nxt, periodic: bool, mass: float = 1e-9):
 def evaluate(d: _Model, action, nxt, periodic: bool, alpha, tol: float = 1e-9,
              max_sweeps: int = 2000):
     """Alpha vectors of every node: alpha[l, q] = R[a] + gamma * sum_o T_a (O_a,o *
-    alpha[l+1, next(o)]); the last layer of a non-periodic graph has no future."""
+    alpha[l+1, next(o)]); the last layer of a non-periodic graph has no future. A
+    periodic graph is solved as one linear system when it is small (nodes x states at
+    most DIRECT_UNKNOWNS), else swept until it changes by less than ``tol``."""
     N, M = action.shape
+    if periodic and N * M * d.R.shape[1] <= DIRECT_UNKNOWNS:
+        return _solve_periodic(d, action, nxt)
     alpha = alpha.copy()
     for _ in range(max_sweeps if periodic else 1):
         delta = 0.0
         for l in range(N - 1, -1, -1):
             succ = (l + 1) % N if (periodic or l + 1 < N) else None
-            for q in range(M):
-                new = _backup(d, int(action[l, q]), nxt[l, q], alpha[succ] if succ is not None
-                              else None)
-                delta = max(delta, float(np.max(np.abs(new - alpha[l, q]))))
-                alpha[l, q] = new
+            new = _backup_layer(d, action[l], nxt[l],
+                                alpha[succ] if succ is not None else None)
+            delta = max(delta, float(np.max(np.abs(new - alpha[l]))))
+            alpha[l] = new
         if delta < tol:
             break
     return alpha
+
+
+DIRECT_UNKNOWNS = 3_000
+
+
+def _solve_periodic(d: _Model, action, nxt):
+    """The exact alpha vectors of a periodic graph: (I - gamma P) v = r over (node,
+    state), P the chance of the next (node, state) under the graph."""
+    N, M = action.shape
+    S = d.R.shape[1]
+    n = N * M * S
+    P = np.zeros((n, n))
+    r = np.zeros(n)
+    eye = np.eye(S)
+    for l in range(N):
+        succ = (l + 1) % N
+        for q in range(M):
+            a = int(action[l, q])
+            row = (l * M + q) * S
+            r[row:row + S] = d.R[a]
+            T = d.T[a].right(eye)                                # [S, S']
+            for o in range(d.O.shape[2]):
+                col = (succ * M + int(nxt[l, q, o])) * S
+                P[row:row + S, col:col + S] += T * d.O[a, :, o][None, :]
+    v = np.linalg.solve(np.eye(n) - d.gamma * P, r)
+    return v.reshape(N, M, S)
+
+
+def _backup_layer(d: _Model, actions, edges, successors):
+    """_backup for every node of a layer, the nodes of one action at once."""
+    out = d.R[actions].copy()
+    if successors is None:
+        return out
+    for a in np.unique(actions):
+        nodes = np.flatnonzero(actions == a)
+        # per node and next state, the successors' alphas weighted by P(o | next state)
+        future = np.einsum("so,kos->sk", d.O[a], successors[edges[nodes]])
+        out[nodes] += d.gamma * d.T[a].right(future).T
+    return out
 
 
 def _backup(d: _Model, a: int, edges, successors):
@@ -145,9 +187,8 @@ def _backward(d: _Model, action, nxt, alpha, beliefs, periodic: bool) -> int:
         elif succ is not None and succ != N - 1:
             # the successors' alphas, fresh: nodes below them may have changed
             after = (succ + 1) % N if (periodic or succ + 1 < N) else None
-            for q2 in range(M):
-                alpha[succ, q2] = _backup(d, int(action[succ, q2]), nxt[succ, q2],
-                                          alpha[after] if after is not None else None)
+            alpha[succ] = _backup_layer(d, action[succ], nxt[succ],
+                                        alpha[after] if after is not None else None)
         for q in range(M):
             b = beliefs[l, q]
             if b.sum() <= 0:
