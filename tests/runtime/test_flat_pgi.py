@@ -42,3 +42,24 @@ def test_exact_evaluation_refuses_constraints(tiger):
 def test_rollouts_do_not_depend_on_the_thread_count(tiger, assert_thread_count_free):
     assert_thread_count_free(tiger, PGISettings(length=3, width=3, particles=200,
                                                 iterations=4, seed=1, evaluation="rollout"))
+
+
+def test_a_small_periodic_graph_is_solved_exactly_as_sweeping_would_converge(tiger):
+    from ipu.compiler.export import enumerate_model
+    from ipu.runtime import flat_pgi
+    from ipu.runtime.pbvi import _Model
+
+    d = _Model.of(enumerate_model(tiger.task))
+    rng = np.random.default_rng(3)
+    A, O = d.R.shape[0], d.O.shape[2]
+    action = rng.integers(0, A, size=(4, 3)).astype(np.int32)
+    nxt = rng.integers(0, 3, size=(4, 3, O)).astype(np.int32)
+    start = np.zeros((4, 3, d.R.shape[1]))
+    solved = flat_pgi.evaluate(d, action, nxt, True, start)
+    # sweep by hand: the fixed point of the layer backups
+    alpha = start.copy()
+    for _ in range(5_000):
+        for layer in range(3, -1, -1):
+            alpha[layer] = flat_pgi._backup_layer(d, action[layer], nxt[layer],
+                                                  alpha[(layer + 1) % 4])
+    assert np.allclose(solved, alpha, atol=1e-8)
