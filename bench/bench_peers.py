@@ -15,7 +15,9 @@ actions; its value is the discounted sum of its rewards.
 ipu plans offline once (PGI with exact evaluation over the flat model, which both tasks
 are small enough for) and runs the graph for every episode; POMCP (pomdp_py's, in
 Cython) plans online before every action with --sims simulations from 1,000
-particles. Each row: mean discounted return over the episodes ± the 95% interval
+particles, with the search depth and exploration constant of pomdp_py's own examples
+(Tiger: depth 3, c = 50; deeper searches do worse there, their random rollouts opening
+doors: depth 20 averaged -100 over 40 episodes; RockSample: depth 30, c = 5). Each row: mean discounted return over the episodes ± the 95% interval
 (1.96 standard errors), and the time spent planning (ipu: the one offline plan; POMCP:
 summed over every step of every episode) and per episode. Prints a markdown table.
 """
@@ -152,8 +154,8 @@ def main() -> None:
         rows.append(ipu_row("Tiger", "tasks/tiger.yaml", {},
                             PGISettings(length=15, width=15, iterations=100), args))
         rows.append({"problem": "Tiger", "solver": "pomdp_py POMCP (online)",
-                     "settings": f"{args.sims} sims, depth 20, c = 50",
-                     **pomcp_episodes(make_tiger(1000), args, 20, 50)})
+                     "settings": f"{args.sims} sims, depth 3, c = 50",
+                     **pomcp_episodes(make_tiger(1000), args, 3, 50)})
     if "rs44" in args.only:
         rows.append(ipu_row("RockSample(4,4)", "tasks/rock_sample.yaml",
                             {"illegal_penalty": "0"},

@@ -83,7 +83,8 @@ def add_plan(sub) -> None:
 def _settings(args):
     from ipu.runtime.pgi import PGISettings
     periodic = {"auto": None, "yes": True, "no": False}[args.periodic]
-    objective = "reward" if args.solver == "pgi" else args.objective
+    # the exact solver plans for reward, and so does PGI when it replans or stands in
+    objective = args.objective if args.solver == "cpgi" else "reward"
     return PGISettings(length=args.length, width=args.width, particles=args.particles,
                        iterations=args.iterations, seed=args.seed, periodic=periodic,
                        objective=objective, evaluation=args.evaluation,
