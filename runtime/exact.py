@@ -313,19 +313,8 @@ def exact_graph(result: ExactResult, model, max_width: int = 10_000):
     those that go on alike (the same action, the same successors for every observation)
     sharing a node, so the graph is as narrow as the policy allows."""
     from .graph import PolicyGraph
-    layers = [[result.root]]
-    while True:
-        following, seen = [], set()
-        for key in layers[-1]:
-            _, kids = result.policy[key]
-            for child in kids.values():
-                if child not in seen and result.policy[child][0] >= 0:
-                    seen.add(child)
-                    following.append(child)
-        if not following:
-            break
-        layers.append(following)
-    node_of = _shared_nodes(result, layers)
+    layers = policy_layers(result)
+    node_of = shared_nodes(result, layers)
     width = max(max(node_of[t].values()) + 1 for t in range(len(layers)))
     if width > max_width:
         raise TooBig(f"the optimal policy needs {width:,} nodes at one time step, more "
@@ -357,7 +346,23 @@ def exact_graph(result: ExactResult, model, max_width: int = 10_000):
     return PolicyGraph(action, nxt, value, reach, False)
 
 
-def _shared_nodes(result: ExactResult, layers) -> list[dict]:
+def policy_layers(result: ExactResult) -> list[list]:
+    """The beliefs the optimal policy reaches, per time step (those with an action)."""
+    layers = [[result.root]]
+    while True:
+        following, seen = [], set()
+        for key in layers[-1]:
+            _, kids = result.policy[key]
+            for child in kids.values():
+                if child not in seen and result.policy[child][0] >= 0:
+                    seen.add(child)
+                    following.append(child)
+        if not following:
+            return layers
+        layers.append(following)
+
+
+def shared_nodes(result: ExactResult, layers) -> list[dict]:
     """Per layer, belief -> node index; from the last layer up, beliefs with the same
     action and the same successor nodes share one node."""
     node_of: list[dict] = [{} for _ in layers]

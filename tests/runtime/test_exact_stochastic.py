@@ -18,7 +18,7 @@ from ipu.compiler import check_task, compile_task
 from ipu.compiler.check import CheckOptions
 from ipu.compiler.export import enumerate_model
 from ipu.dsl import load_task_file
-from ipu.runtime.exact import TooBig, exact_graph, solve_exact
+from ipu.runtime.exact import TooBig, exact_graph, policy_layers, shared_nodes, solve_exact
 from ipu.runtime.exact_stochastic import StochasticExactSolver
 from ipu.runtime.simulate import simulate_graph
 
@@ -179,7 +179,14 @@ def test_every_node_the_policy_visits_has_a_reach(compiled, path, params):
     result = solve_exact(model)
     graph = exact_graph(result, model)
     assert graph.reach[0, 0] == 1.0
-    assert (graph.reach > 0).sum() == visited(result) > 1
+    # every belief the policy visits sits at a node with reach; beliefs that go on
+    # alike share a node, so there may be fewer nodes than beliefs
+    layers = policy_layers(result)
+    node_of = shared_nodes(result, layers)
+    for t, layer in enumerate(layers):
+        for key in layer:
+            assert graph.reach[t, node_of[t][key]] > 0
+    assert 1 < (graph.reach > 0).sum() <= visited(result)
 
 
 def test_plan_simulate_and_run_tiger_with_a_horizon(tmp_path, capsys, monkeypatch, cache_dir):
