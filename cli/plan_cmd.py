@@ -22,9 +22,10 @@ class BadPlanInput(Exception):
     """(message, hint) for a request the planner cannot serve."""
 
 
-# --solver auto tries the exact search up to this many beliefs (9 boxes need 684,000,
-# about 90 s on a 2-core machine) before it plans with PGI instead.
-AUTO_EXACT_BELIEFS = 1_000_000
+# --solver auto tries the exact search up to this many beliefs before it plans with PGI
+# instead: box stacking's 10 boxes need 2,662,123 (about 10 minutes on a 2-core machine,
+# where PGI's plan is 28% worse), 11 would need several times more.
+AUTO_EXACT_BELIEFS = 3_000_000
 
 
 # ---------------------------------------------------------------- plan
