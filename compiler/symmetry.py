@@ -37,7 +37,8 @@ def interchangeable_objects(task: ir.TaskIR) -> list[tuple[int, ...]]:
         if o.index in scan.named or o.type_name in scan.ordered_types:
             continue
         statics = scan.static_reads.get(o.type_name, set())
-        values = {p: v for p, v in o.values.items() if p in statics or p in o.priors}
+        # static values; initial values of dynamic properties are point-mass priors
+        values = {p: v for p, v in o.values.items() if p in statics}
         key = (o.type_name, _items(values), _items(o.priors), _items(o.domains))
         groups.setdefault(key, []).append(o.index)
     classes = [tuple(members) for members in groups.values() if len(members) > 1]
