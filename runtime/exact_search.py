@@ -4,11 +4,14 @@ that is deterministic given its hidden values, called through the task's kernel 
 runtime/exact.py's ``ExactSolver`` is the readable reference (any Model, also the
 interpreter's); this is the same recursion in numba for compiled models, tens of times
 faster, so that the exact optimum is a practical planner for small tasks and a
-reference for PGI one size further. A belief is a set of the prior's initial states
-(their ids, in increasing order) with the states they have reached: in a deterministic
-task every particle moves one way, so that is all a belief is. It is memoised under a
-128-bit hash of (ids, states); the value of a belief is the value of its states with
-their prior weights renormalised.
+reference for PGI several sizes further. A belief is a set of the prior's initial
+states (their ids, in increasing order) with the states they have reached: in a
+deterministic task every particle moves one way, so that is all a belief is; its value
+is that of its states with their prior weights renormalised. It is memoised under a
+128-bit hash of the multiset of (state, prior weight), each state read with the
+members of every class of interchangeable objects (compiler/symmetry.py) in an order
+of their own, so that beliefs differing by a swap of such objects mostly share one
+entry (``belief_key``).
 
 Like runtime/passes.py these functions take the task's kernel table and are compiled
 once for all tasks (``runtime/planner.py`` compiles them at install).
