@@ -24,7 +24,7 @@ class BadPlanInput(Exception):
 
 # --solver auto tries the exact search up to this many beliefs before it plans with PGI
 # instead: box stacking's 10 boxes need 2,662,123 (about 10 minutes on a 2-core machine,
-# where PGI's plan is 28% worse), 11 would need several times more.
+# where PGI's plan is 28% worse); each box has multiplied the beliefs by 4 to 5.
 AUTO_EXACT_BELIEFS = 3_000_000
 
 
