@@ -75,14 +75,14 @@ def _plain_hash(states, ids, wbits, slot_of):
 
 
 @njit(cache=True)
-def representatives(states, ids, wbits, members, cls_start, rep):
+def representatives(states, ids, wbits, members, cls_start, sig, rep):
     """rep[m]: the first member of m's class whose swap with m leaves the belief as it
     is (m itself when none does). Taking an action on m is then worth what taking it on
-    rep[m] is, and the search values only one of them."""
+    rep[m] is, and the search values only one of them. ``sig``: the belief's
+    _signatures (two members with different ones cannot be swapped)."""
     n_members = members.shape[0]
     if n_members == 0:
         return
-    sig = _signatures(states, ids, wbits, members)
     identity = np.arange(states.shape[1])
     plain = (np.uint64(0), np.uint64(0))
     have_plain = False
@@ -106,17 +106,17 @@ def representatives(states, ids, wbits, members, cls_start, rep):
 
 
 @njit(cache=True)
-def belief_key(states, ids, wbits, free, members, cls_start):
+def belief_key(states, ids, wbits, free, members, cls_start, sig):
     """The memo key of the belief of ``states`` (row i weighs ``wbits[ids[i]]``, the bits
     of its prior weight):
     two 64-bit hashes of the multiset of (state, weight), each state read with the
     interchangeable objects of every class put in one order. The order sorts a class's
-    members by a hash of their values over the whole belief, so beliefs that differ by
+    members by a hash of their values over the whole belief (``sig``, from
+    _signatures), so beliefs that differ by
     a swap of interchangeable objects mostly share a key; ties are broken by object
     index, which may leave two such beliefs apart (the search is slower, not wrong)."""
     k = ids.shape[0]
     n_members = members.shape[0]
-    sig = _signatures(states, ids, wbits, members)
     order = np.arange(n_members)
     for c in range(cls_start.shape[0] - 1):
         for x in range(cls_start[c] + 1, cls_start[c + 1]):        # insertion sort
@@ -202,7 +202,10 @@ def solve(kernels, states, w0, gamma, n_actions, limit, max_depth, memo, free, m
     returned = 0.0
     while True:
         if entering:
-            k = belief_key(beliefs[d, :n[d]], ids[d, :n[d]], wbits, free, members, cls_start)
+            # the members' signatures order the key and, on a miss, find the mirrors
+            sig = _signatures(beliefs[d, :n[d]], ids[d, :n[d]], wbits, members)
+            k = belief_key(beliefs[d, :n[d]], ids[d, :n[d]], wbits, free, members, cls_start,
+                           sig)
             if k in memo:
                 returned = memo[k][0]
                 entering = False
@@ -214,7 +217,7 @@ def solve(kernels, states, w0, gamma, n_actions, limit, max_depth, memo, free, m
             if len(memo) >= limit:
                 return 0.0, ABORTED, 0
             keys[d, 0], keys[d, 1] = k
-            representatives(beliefs[d, :n[d]], ids[d, :n[d]], wbits, members, cls_start,
+            representatives(beliefs[d, :n[d]], ids[d, :n[d]], wbits, members, cls_start, sig,
                             rep[d])
             best[d], best_a[d], action[d] = 0.0, -1, -1
             group[d] = n[d]                 # no action under way: take the next one
