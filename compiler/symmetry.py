@@ -59,18 +59,27 @@ def _dynamics(task: ir.TaskIR):
     # derived values are scanned where they are called (Call below)
 
 
+def object_arguments(task: ir.TaskIR, g: ir.GroundAction) -> list[int]:
+    """Positions of a ground action's arguments that are objects (the rest are ints
+    and enum values, which a swap of objects leaves alone)."""
+    return [i for i, (_, src) in enumerate(task.actions[g.schema].params) if src.type_name]
+
+
+def swapped_arguments(task: ir.TaskIR, g: ir.GroundAction, swap: dict) -> tuple:
+    """g's arguments with the objects in ``swap`` (object -> object) replaced."""
+    args = list(g.args)
+    for i in object_arguments(task, g):
+        args[i] = swap.get(args[i], args[i])
+    return tuple(args)
+
+
 def _grounding_is_closed(task: ir.TaskIR, members: tuple[int, ...]) -> bool:
     """Swapping two members maps every ground action to a ground action."""
     ground = {(g.schema, g.args) for g in task.ground_actions}
-    obj_params = {name: [isinstance(src, ir.Source) and bool(src.type_name)
-                         for _, src in schema.params]
-                  for name, schema in task.actions.items()}
     for x, y in combinations(members, 2):
         swap = {x: y, y: x}
-        for schema, args in ground:
-            is_obj = obj_params[schema]
-            mapped = tuple(swap.get(v, v) if is_obj[i] else v for i, v in enumerate(args))
-            if (schema, mapped) not in ground:
+        for g in task.ground_actions:
+            if (g.schema, swapped_arguments(task, g, swap)) not in ground:
                 return False
     return True
 

@@ -262,6 +262,7 @@ def _mirror_tables(model, classes):
     """act_member[a]: the member row of action a's one class-member argument (-1 when
     it has none or several); swap_to[a, row]: a with that argument replaced by the
     member of that row (-1 when no such ground action exists or the class differs)."""
+    from ipu.compiler.symmetry import object_arguments, swapped_arguments
     task = model.task
     ground = task.ground_actions if classes else []
     n_rows = sum(len(c) for c in classes)
@@ -275,17 +276,14 @@ def _mirror_tables(model, classes):
     obj_of = {row: obj for obj, row in row_of.items()}
     index = {(g.schema, g.args): i for i, g in enumerate(ground)}
     for a, g in enumerate(ground):
-        sources = [src for _, src in task.actions[g.schema].params]
-        places = [i for i, (v, src) in enumerate(zip(g.args, sources))
-                  if src.type_name and v in row_of]
-        if len(places) != 1:
+        members = [g.args[i] for i in object_arguments(task, g) if g.args[i] in row_of]
+        if len(members) != 1:
             continue
-        row = row_of[g.args[places[0]]]
+        row = row_of[members[0]]
         act_member[a] = row
         for other in next(rows for rows in class_rows if row in rows):
-            args = list(g.args)
-            args[places[0]] = obj_of[other]
-            swap_to[a, other] = index.get((g.schema, tuple(args)), -1)
+            args = swapped_arguments(task, g, {members[0]: obj_of[other]})
+            swap_to[a, other] = index.get((g.schema, args), -1)
     return act_member, swap_to
 
 
@@ -295,17 +293,12 @@ def solve_exact(model, max_beliefs: int | None = None) -> ExactResult:
     needs a horizon). ``max_beliefs`` lowers the deterministic search's size limit."""
     if not model.n_uniforms:
         limit = {} if max_beliefs is None else {"max_beliefs": max_beliefs}
-        if _is_compiled(model):
+        from .planner import is_compiled
+        if is_compiled(model):
             return CompiledExactSolver(model, **limit).solve()
         return ExactSolver(model, **limit).solve()
     from .exact_stochastic import StochasticExactSolver
     return StochasticExactSolver(model).solve()
-
-
-def _is_compiled(model) -> bool:
-    import sys
-    name = getattr(model.kernels, "__name__", None)
-    return name is not None and name in sys.modules
 
 
 def exact_graph(result: ExactResult, model, max_width: int = 10_000):

@@ -30,14 +30,19 @@ class Planner:
 _bound: dict[str, Planner] = {}
 
 
+def is_compiled(model) -> bool:
+    """Whether ``model``'s kernels are a generated module (not the interpreter)."""
+    name = getattr(model.kernels, "__name__", None)
+    return name is not None and name in sys.modules
+
+
 def planner_for(model) -> Planner:
     """The passes bound to ``model``'s compiled kernels."""
-    kernels = model.kernels
-    name = getattr(kernels, "__name__", None)
-    if name is None or name not in sys.modules:
+    if not is_compiled(model):
         raise TypeError("planning needs a compiled Model (its kernels must be a module)")
+    name = model.kernels.__name__
     if name not in _bound:
-        _bound[name] = Planner(kernel_table(kernels))
+        _bound[name] = Planner(kernel_table(model.kernels))
     return _bound[name]
 
 

@@ -12,7 +12,7 @@ from hypothesis import given, settings, strategies as st
 
 from ipu.compiler import check_task, compile_task
 from ipu.compiler.check import CheckOptions
-from ipu.compiler.symmetry import interchangeable_objects
+from ipu.compiler.symmetry import interchangeable_objects, swapped_arguments
 from ipu.dsl import load_task_file, load_task_text
 from ipu.runtime.exact import CompiledExactSolver, ExactSolver
 
@@ -88,12 +88,8 @@ def _swap_tables(model, a, b):
         if obj in (a, b):
             slot[i] = model.layout.slot(b if obj == a else a, prop)
     index = {(g.schema, g.args): i for i, g in enumerate(model.task.ground_actions)}
-    swap = {a: b, b: a}
-    action = []
-    for g in model.task.ground_actions:
-        sources = [src for _, src in model.task.actions[g.schema].params]
-        args = tuple(swap.get(v, v) if src.type_name else v for v, src in zip(g.args, sources))
-        action.append(index[(g.schema, args)])
+    action = [index[(g.schema, swapped_arguments(model.task, g, {a: b, b: a}))]
+              for g in model.task.ground_actions]
     return np.array(slot), action
 
 
