@@ -34,6 +34,7 @@ class FlatPlan:
 def plan_flat_pgi(flat, length: int, width: int, iterations: int, seed: int,
                   periodic: bool, epsilon: float = 1e-6, patience: int = 5,
                   progress=None, time_limit: float | None = None) -> FlatPlan:
+    from .pgi import out_of_time
     start = time.perf_counter()
     # the graph's alpha vectors are sparse-times-dense products: no Perseus limit, only
     # the flat model's (pgi.EXACT_STATES)
@@ -61,8 +62,7 @@ def plan_flat_pgi(flat, length: int, width: int, iterations: int, seed: int,
         stall = stall + 1 if abs(gain) < epsilon else 0
         if stall >= patience:
             break
-        timed_out = (time_limit is not None and it < iterations
-                     and time.perf_counter() - start >= time_limit)
+        timed_out = it < iterations and out_of_time(time_limit, start)
         if timed_out:
             break
     action, nxt, alpha = best
@@ -139,13 +139,14 @@ def _solve_periodic(d: _Model, action, nxt):
     P = np.zeros((n, n))
     r = np.zeros(n)
     eye = np.eye(S)
+    dense = {int(a): d.T[a].right(eye) for a in np.unique(action)}     # T[a] as [S, S']
     for l in range(N):
         succ = (l + 1) % N
         for q in range(M):
             a = int(action[l, q])
             row = (l * M + q) * S
             r[row:row + S] = d.R[a]
-            T = d.T[a].right(eye)                                # [S, S']
+            T = dense[a]
             for o in range(d.O.shape[2]):
                 col = (succ * M + int(nxt[l, q, o])) * S
                 P[row:row + S, col:col + S] += T * d.O[a, :, o][None, :]

@@ -158,7 +158,7 @@ def plan_pgi(model, settings: PGISettings, progress=None, initial=None) -> PlanR
         if stall >= settings.patience:
             converged = True
             break
-        if out_of_time(settings, start) and it < settings.iterations:
+        if out_of_time(settings.time_limit, start) and it < settings.iterations:
             timed_out = True
             break
     value, cvalue = best_key[1], best_key[0]
@@ -167,11 +167,10 @@ def plan_pgi(model, settings: PGISettings, progress=None, initial=None) -> PlanR
                       time.perf_counter() - start, history, fell_back, timed_out=timed_out)
 
 
-def out_of_time(settings: PGISettings, start: float) -> bool:
+def out_of_time(time_limit: float | None, start: float) -> bool:
     """Whether the time limit has passed (checked between iterations: the iteration
     under way when it passes is finished, and the best graph so far returned)."""
-    return (settings.time_limit is not None
-            and time.perf_counter() - start >= settings.time_limit)
+    return time_limit is not None and time.perf_counter() - start >= time_limit
 
 
 def _require_a_legal_action(model, settings, initial) -> None:
