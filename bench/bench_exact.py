@@ -18,18 +18,10 @@ import argparse
 import statistics
 import time
 
-from ipu.compiler import check_task, compile_task
-from ipu.compiler.check import CheckOptions
-from ipu.dsl import load_task_file
 from ipu.runtime.exact import CompiledExactSolver, ExactSolver, exact_graph
+from ipu.testing import load
 
 TASK = "tasks/box_stacking.yaml"
-
-
-def model_for(**params):
-    overrides = {k: (str(v), None) for k, v in params.items()}
-    task = check_task(load_task_file(TASK), CheckOptions(overrides=overrides))
-    return compile_task(task, open(TASK).read())
 
 
 def timed(solve, runs: int):
@@ -53,7 +45,7 @@ def basic(args) -> None:
           "| graph width |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|")
     for n in args.boxes:
-        model = model_for(boxes=n)
+        model = load(TASK, boxes=n)
         runs = args.runs if n <= 8 else 1
         result, seconds = timed(lambda: CompiledExactSolver(model).solve(), runs)
         plain = reference = "—"
@@ -80,7 +72,7 @@ def settings(args) -> None:
     cases += [(f"weights, k = {k}", dict(boxes=4, setting="weights", cells=k))
               for k in range(2, 6)]
     for label, params in cases:
-        model = model_for(**params)
+        model = load(TASK, **params)
         result, seconds = timed(lambda: CompiledExactSolver(model).solve(), args.runs)
         print(f"| {label} | {result.value:.4f} | {result.beliefs:,} | {seconds:.2f} | "
               f"{width(result, model)} |", flush=True)

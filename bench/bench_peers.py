@@ -30,20 +30,12 @@ import random
 import statistics
 import time
 
-from ipu.compiler import check_task, compile_task
-from ipu.compiler.check import CheckOptions
-from ipu.dsl import load_task_file
 from ipu.runtime.pgi import PGISettings, plan_pgi
 from ipu.runtime.simulate import simulate_graph
+from ipu.testing import load
 
 GAMMA = 0.95
 RS44_ROCKS = [(3, 1), (2, 1), (1, 3), (1, 0)]        # tasks/rock_sample.yaml's rs4_4
-
-
-def model_of(path, params):
-    task = check_task(load_task_file(path),
-                      CheckOptions(overrides={k: (v, None) for k, v in params.items()}))
-    return compile_task(task, open(path).read())
 
 
 def interval(values) -> tuple[float, float]:
@@ -56,7 +48,7 @@ def interval(values) -> tuple[float, float]:
 
 
 def ipu_row(name, path, params, settings, args) -> dict:
-    model = model_of(path, params)
+    model = load(path, **params)
     plan_pgi(model, PGISettings(length=2, width=2, iterations=1))      # warm the passes
     start = time.perf_counter()
     plan = plan_pgi(model, settings)
