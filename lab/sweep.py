@@ -4,8 +4,8 @@ of an unchanged experiment reads every number back.
 
 A job's cache key covers everything its numbers depend on: the experiment, setting and
 seed, the protocol, the planner settings, the texts of the task, its imports and the
-preference file, and the versions of ipu and its code generator. Seeds are the
-policy's index, so the same experiment gives the same numbers on one core, on many, or
+preference file, and the versions of ipu, its code generator, numba and numpy. Seeds
+are the policy's index, so the same experiment gives the same numbers on one core, on many, or
 on a cluster.
 """
 
@@ -53,12 +53,20 @@ def _job(experiment, setting: Setting, params, solver, seed, episodes, settings,
     described = {"experiment": experiment.id, "params": params, "solver": solver,
                  "objective": setting.objective, "seed": seed, "episodes": episodes,
                  "settings": settings, "history": experiment.spec.history, "texts": texts,
-                 "ipu": __version__, "codegen": _codegen()}
+                 "ipu": __version__, "codegen": _codegen(), "libraries": _libraries()}
     key = hashlib.sha256(json.dumps(described, sort_keys=True, default=str).encode())
     prefs = str(experiment.prefs_path) if experiment.prefs_path else None
     return Job(key.hexdigest()[:24], str(experiment.task_path), prefs, params, solver,
                setting.objective, seed, episodes, settings, experiment.spec.history,
                setting.label)
+
+
+def _libraries() -> dict:
+    """The versions of the libraries a job's numbers can depend on (numba's code and
+    numpy's random streams and sums)."""
+    import numba
+    import numpy
+    return {"numba": numba.__version__, "numpy": numpy.__version__}
 
 
 def _codegen() -> str:
