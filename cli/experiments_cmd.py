@@ -88,9 +88,11 @@ def _jobs(experiment, args):
 def _check_params(experiment) -> None:
     """A grid or a parameter the task does not declare: a SchemaError at its key."""
     from ipu.dsl import SchemaError, load_task_file
-    declared = set(load_task_file(experiment.task_path).params)
+    from ipu.lab.spec import PREFS_KEY
+    task = load_task_file(experiment.task_path)
+    declared = set(task.params)
     spec = experiment.spec
-    cased = {name for case in spec.cases for name in case}
+    cased = {name for case in spec.cases for name in case if name != PREFS_KEY}
     for where, names in (("params", spec.params), ("grid", spec.grid), ("cases", cased)):
         for name in names:
             if name not in declared:
@@ -98,7 +100,30 @@ def _check_params(experiment) -> None:
                 raise SchemaError(f"{where} names '{name}', which task {experiment.task_path.name}"
                                   " does not declare", span or experiment.spans.get(where),
                                   "its parameters are " + ", ".join(sorted(declared)))
+    schemas = [signature.split("(")[0].strip() for signature in task.actions]
+    unknown = sorted(set(spec.actions) - set(schemas))
+    if unknown:
+        raise SchemaError(f"actions names '{unknown[0]}', which task "
+                          f"{experiment.task_path.name} does not declare",
+                          experiment.spans.get("actions"),
+                          "its action schemas are " + ", ".join(schemas))
+    _check_case_prefs(experiment)
     _check_references(experiment)
+
+
+def _check_case_prefs(experiment) -> None:
+    """A case's own preference file must be one (its mistakes at their place in it)."""
+    from ipu.dsl import SchemaError, load_prefs_file
+    from ipu.lab.spec import PREFS_KEY
+    for case in experiment.spec.cases:
+        if PREFS_KEY not in case:
+            continue
+        path = experiment.path.parent / str(case[PREFS_KEY])
+        if not path.is_file():
+            raise SchemaError(f"cases: preference file {case[PREFS_KEY]} not found",
+                              experiment.spans.get("cases"),
+                              "a case's prefs is a path relative to the experiment file")
+        load_prefs_file(str(path))
 
 
 def _check_references(experiment) -> None:

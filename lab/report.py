@@ -12,7 +12,7 @@ from pathlib import Path
 
 from ipu.runtime.documents import atomic_write_bytes
 
-from .spec import Check, Experiment, Plot, Setting, matches, param_text
+from .spec import Check, Experiment, Plot, Setting, matches, param_text, shown
 
 # Student's t, 97.5% quantile, by degrees of freedom (for the interval over policies).
 T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306,
@@ -20,7 +20,10 @@ T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8
 SHOWN = {"actions": ("actions", 2), "success": ("success", 3), "reward": ("reward", 2),
          "iterations": ("iterations", 1), "plan_s": ("plan s", 2),
          "questions": ("questions", 2), "constraint_rate": ("constraints kept", 3),
-         "value": ("value", 2)}
+         "value": ("value", 2), "physics_success": ("pymunk success", 3),
+         "physics_constraint_rate": ("pymunk constraints kept", 3),
+         "surprises": ("surprises", 2), "replans": ("replans", 2),
+         "agreement": ("model = pymunk", 3), "placements": ("actions compared", 0)}
 
 
 def t975(df: int) -> float:
@@ -41,6 +44,7 @@ class Summary:
     exact: float | None = None
     exact_note: str = ""
     history: list = field(default_factory=list)    # per policy, [(it, value, cvalue)]
+    trials: int = 0                                 # per policy, in the pymunk world
 
 
 def summarize(experiment: Experiment, quick: bool, results: dict, jobs) -> list[Summary]:
@@ -68,6 +72,7 @@ def summarize(experiment: Experiment, quick: bool, results: dict, jobs) -> list[
                 s.halves[metric] = t975(len(values) - 1) * sd / math.sqrt(len(values)) \
                     if len(values) > 1 else float("nan")
         s.history = [r["history"] for r in rows if "history" in r]
+        s.trials = max((r.get("trials", 0) for r in rows), default=0)
         found = exact.get(experiment.base_params + setting.params)
         if found is not None:
             s.exact = found.get("value")
@@ -219,8 +224,8 @@ def experiment_markdown(experiment: Experiment, summaries: list[Summary], verdic
     if spec.thesis or spec.claim:
         lines += [f"**Thesis** ({spec.thesis}): {' '.join(spec.claim.split())}", ""]
     metrics = [m for m in SHOWN if any(m in s.means for s in summaries) and m != "value"]
-    if not spec.prefs:
-        metrics = [m for m in metrics if m != "constraint_rate"]     # nothing to keep
+    if not spec.prefs and not any(s.setting.prefs for s in summaries):   # nothing to keep
+        metrics = [m for m in metrics if m not in ("constraint_rate", "physics_constraint_rate")]
     metrics = [m for m in metrics if m != "questions" or
                any(s.means.get("questions") for s in summaries)]
     grid = [k for k, _ in summaries[0].setting.params] if summaries else []
@@ -231,7 +236,7 @@ def experiment_markdown(experiment: Experiment, summaries: list[Summary], verdic
     for s in summaries:
         who = s.setting.solver if s.setting.solver != "cpgi" else \
             f"cpgi ({s.setting.objective})"
-        cells = [v for _, v in s.setting.params] + [who, str(s.n)]
+        cells = [shown(k, v) for k, v in s.setting.params] + [who, str(s.n)]
         cells += [_mean(s, m) for m in metrics]
         if has_exact:
             cells.append(f"{s.exact:.2f}" if s.exact is not None else
@@ -241,6 +246,17 @@ def experiment_markdown(experiment: Experiment, summaries: list[Summary], verdic
     lines.append("Means over the policies of a setting, ± the half-width of their 95% "
                  "interval (Student's t); reward is the mean discounted reward of the "
                  "simulated episodes.")
+    if "agreement" in metrics:
+        lines[-1] += (" model = pymunk is the share of actions (each legal one in every "
+                      "distinct state that random legal walks reach, per draw) whose "
+                      "observation and observable next state the task's pymunk world "
+                      "reproduces, as `ipu agreement` measures it.")
+    if "physics_success" in metrics:
+        trials = max(s.trials for s in summaries)
+        lines[-1] += (f" The pymunk columns are shares of {trials} trials per "
+                      "policy in the task's physical world (pymunk), each with its own coins "
+                      "drawn from the prior and a truthful user; surprises and replans are "
+                      "per trial.")
     if verdicts:
         lines += ["", "| the thesis says | we measured | verdict |", "|---|---|---|"]
         for v in verdicts:
@@ -308,7 +324,7 @@ def _metric(ax, plot: Plot, summaries: list[Summary]) -> None:
         series.setdefault(name, []).append(s)
     for name, rows in series.items():
         rows.sort(key=lambda s: _number(dict(s.setting.params)[plot.x]))
-        xs = [_number(dict(s.setting.params)[plot.x]) for s in rows]
+        xs = [_number(shown(plot.x, dict(s.setting.params)[plot.x])) for s in rows]
         ys = [s.means[plot.y] for s in rows]
         err = [0.0 if math.isnan(s.halves.get(plot.y, 0.0)) else s.halves[plot.y] for s in rows]
         ax.errorbar(xs, ys, yerr=err, marker="o", capsize=3, label=name)
@@ -328,7 +344,7 @@ def _series_name(plot: Plot, s: Summary) -> str:
     if plot.series == "solver":
         return s.setting.solver if s.setting.solver != "cpgi" else \
             f"cpgi ({s.setting.objective})"
-    return f"{plot.series}={dict(s.setting.params).get(plot.series, '?')}"
+    return f"{plot.series}={shown(plot.series, dict(s.setting.params).get(plot.series, '?'))}"
 
 
 def write_json(path: Path, doc: dict) -> None:

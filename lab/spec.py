@@ -19,9 +19,13 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from ipu.dsl import SchemaError, TaskError, load_yaml
 from ipu.dsl.source import Span
 
-SOLVERS = ("pgi", "cpgi", "random")
+# agreement: no policy; the model against the task's pymunk world, one action at a time
+SOLVERS = ("pgi", "cpgi", "random", "agreement")
 METRICS = ("actions", "success", "reward", "value", "iterations", "plan_s", "questions",
-           "constraint_rate")
+           "constraint_rate", "physics_success", "physics_constraint_rate", "surprises",
+           "replans", "agreement", "placements")
+# A case may name its own preference file under this key (not a task parameter).
+PREFS_KEY = "prefs"
 
 
 class Linear(BaseModel):
@@ -86,11 +90,15 @@ class Protocol(BaseModel):
 
     policies: int = Field(10, ge=1, le=1000)
     episodes: int = Field(1000, ge=1, le=1_000_000)
+    trials: int = Field(0, ge=0, le=100_000)  # per policy, in the task's pymunk world
+    walk: int = Field(8, ge=0, le=1000)       # agreement: the longest random walk to a state
     grid: dict[str, list] | None = None      # replaces the full grid's lists it names
     cases: list[dict[str, str | int | float | bool]] | None = None   # replaces the cases
 
 
 class ExperimentFile(BaseModel):
+    """An experiment file (docs/experiments.md)."""
+
     model_config = ConfigDict(extra="forbid", populate_by_name=True)
 
     ipu_experiment: Literal[1] = Field(alias="ipu-experiment")
@@ -104,6 +112,7 @@ class ExperimentFile(BaseModel):
     grid: dict[str, list] = {}
     cases: list[dict[str, str | int | float | bool]] = []   # parameter sets, beside the grid
     solvers: list[Literal[SOLVERS]] = ["pgi"]
+    actions: list[str] = []                  # agreement: these schemas (default: all but questions)
     objectives: list[Literal["constraint", "thesis"]] = ["constraint"]
     settings: dict[str, int | float | str] = {}
     protocol: Protocol = Protocol()
@@ -126,8 +135,18 @@ class Setting:
     objective: str = "constraint"
 
     @property
+    def task_params(self) -> tuple[tuple[str, str], ...]:
+        """The parameters given to the task (a case's preference file left out)."""
+        return task_params(self.params)
+
+    @property
+    def prefs(self) -> str | None:
+        """The case's own preference file (relative to the experiment file), if any."""
+        return dict(self.params).get(PREFS_KEY)
+
+    @property
     def label(self) -> str:
-        grid = ", ".join(f"{k}={v}" for k, v in self.params)
+        grid = ", ".join(f"{k}={shown(k, v)}" for k, v in self.params)
         who = self.solver if self.solver != "cpgi" or self.objective == "constraint" else \
             f"cpgi ({self.objective})"
         return f"{grid}, {who}" if grid else who
@@ -140,6 +159,8 @@ class Unit:
     setting: Setting
     seed: int
     episodes: int
+    trials: int = 0
+    walk: int = 0                             # agreement units only
 
 
 @dataclass
@@ -159,6 +180,11 @@ class Experiment:
     @property
     def prefs_path(self) -> Path | None:
         return (self.path.parent / self.spec.prefs).resolve() if self.spec.prefs else None
+
+    def prefs_of(self, setting: Setting) -> Path | None:
+        """The preference file a setting plans with: its case's, else the experiment's."""
+        own = setting.prefs
+        return (self.path.parent / own).resolve() if own else self.prefs_path
 
     def protocol(self, quick: bool) -> Protocol:
         return self.spec.quick if quick else self.spec.protocol
@@ -183,7 +209,8 @@ class Experiment:
 
     def units(self, quick: bool) -> list[Unit]:
         p = self.protocol(quick)
-        return [Unit(s, seed, p.episodes) for s in self.settings(quick)
+        return [Unit(s, seed, p.episodes, p.trials, p.walk if s.solver == "agreement" else 0)
+                for s in self.settings(quick)
                 for seed in range(p.policies if s.solver != "random" else 1)]
 
     @property
@@ -194,6 +221,16 @@ class Experiment:
     def wants_exact(self, setting: Setting) -> bool:
         rule = self.spec.exact
         return rule if isinstance(rule, bool) else matches(setting.params, rule)
+
+
+def task_params(params) -> tuple[tuple[str, str], ...]:
+    """-p style parameters without a case's preference file."""
+    return tuple((k, v) for k, v in params if k != PREFS_KEY)
+
+
+def shown(name: str, value: str) -> str:
+    """A parameter's value in tables and plots (a preference file by its name only)."""
+    return Path(value).stem if name == PREFS_KEY else value
 
 
 def param_text(value) -> str:

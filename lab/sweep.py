@@ -39,7 +39,7 @@ def jobs_of(experiment: Experiment, quick: bool, texts: str) -> list[Job]:
     for unit in experiment.units(quick):
         params = base + unit.setting.params
         out.append(_job(experiment, unit.setting, params, unit.setting.solver, unit.seed,
-                        unit.episodes, settings, texts))
+                        unit.episodes, settings, texts, unit.trials, unit.walk))
     seen = set()
     for setting in experiment.settings(quick):
         if setting.params in seen or not experiment.wants_exact(setting):
@@ -49,16 +49,24 @@ def jobs_of(experiment: Experiment, quick: bool, texts: str) -> list[Job]:
     return out
 
 
-def _job(experiment, setting: Setting, params, solver, seed, episodes, settings, texts):
+def _job(experiment, setting: Setting, params, solver, seed, episodes, settings, texts,
+         trials=0, walk=0):
     described = {"experiment": experiment.id, "params": params, "solver": solver,
                  "objective": setting.objective, "seed": seed, "episodes": episodes,
                  "settings": settings, "history": experiment.spec.history, "texts": texts,
                  "ipu": __version__, "codegen": _codegen(), "libraries": _libraries()}
+    prefs = experiment.prefs_of(setting)
+    if setting.prefs:                   # a case's own preference file
+        described["prefs_text"] = _digest([prefs.read_text(encoding="utf-8")])
+    if trials:
+        described["trials"] = trials
+    actions = tuple(experiment.spec.actions) if solver == "agreement" else ()
+    if solver == "agreement":
+        described |= {"walk": walk, "actions": actions}
     key = hashlib.sha256(json.dumps(described, sort_keys=True, default=str).encode())
-    prefs = str(experiment.prefs_path) if experiment.prefs_path else None
-    return Job(key.hexdigest()[:24], str(experiment.task_path), prefs, params, solver,
-               setting.objective, seed, episodes, settings, experiment.spec.history,
-               setting.label)
+    return Job(key.hexdigest()[:24], str(experiment.task_path), str(prefs) if prefs else None,
+               params, solver, setting.objective, seed, episodes, settings,
+               experiment.spec.history, setting.label, trials, walk, actions)
 
 
 def _libraries() -> dict:
@@ -82,7 +90,11 @@ def texts_digest(experiment: Experiment) -> str:
     parts += [text for _, text in getattr(spec, "_imported", ())]
     if experiment.prefs_path:
         parts.append(experiment.prefs_path.read_text(encoding="utf-8"))
-    return hashlib.sha256("\0".join(parts).encode()).hexdigest()[:24]
+    return _digest(parts)
+
+
+def _digest(texts: list[str]) -> str:
+    return hashlib.sha256("\0".join(texts).encode()).hexdigest()[:24]
 
 
 class Cache:

@@ -29,6 +29,9 @@ class Job:
     settings: tuple[tuple[str, object], ...] = ()
     history: bool = False
     label: str = field(default="", compare=False)
+    trials: int = 0                            # per policy, in the pymunk world
+    walk: int = 0                              # agreement: the longest walk to a state
+    actions: tuple[str, ...] = ()              # agreement: these schemas (all when empty)
 
 
 def run_job(job: Job) -> dict:
@@ -37,6 +40,8 @@ def run_job(job: Job) -> dict:
     started = time.perf_counter()
     if job.solver == "exact":
         return _exact(model, started)
+    if job.solver == "agreement":
+        return agreement(model, job.episodes, job.seed, job.walk, job.actions)
     if job.solver == "random":
         from ipu.runtime.baselines import simulate_random
         stats = simulate_random(model, job.episodes, job.seed)
@@ -54,7 +59,51 @@ def run_job(job: Job) -> dict:
                            "fell_back": result.fell_back}
     if job.history:
         out["history"] = [[int(it), float(v), float(c)] for it, v, c, *_ in result.history]
+    if job.trials:
+        out |= physics_trials(model, result.graph, settings, job.seed, job.trials)
     return out
+
+
+def physics_trials(model, graph, settings, seed: int, trials: int) -> dict:
+    """The policy executed ``trials`` times in the task's pymunk world, each trial with
+    its own seed, coins drawn from the prior and a truthful user, as
+    ``ipu run POLICY --world pymunk --seed S`` does; replanning uses ``settings``."""
+    from argparse import Namespace
+
+    from ipu.cli.run_cmd import make_world, true_state
+    from ipu.runtime.execute import TruthfulUser, execute
+    done = kept = surprises = replans = stopped = 0
+    for k in range(trials):
+        trial_seed = 1_000_003 * seed + k      # apart from other policies' trials
+        state = true_state(model, "", trial_seed)
+        world = make_world(Namespace(world="pymunk", seed=trial_seed), model, state)
+        keeps = []
+        trial = execute(model, graph, world, TruthfulUser(), settings, trial_seed,
+                        on_step=lambda record: keeps.append(
+                            bool(model.kernels.constraint(world.state, record["t"] + 1))))
+        done += trial.success
+        kept += all(keeps)
+        surprises += trial.surprises
+        replans += trial.replans
+        stopped += trial.stopped is not None
+    return {"physics_success": done / trials, "physics_constraint_rate": kept / trials,
+            "surprises": surprises / trials, "replans": replans / trials,
+            "physics_stopped": stopped, "trials": trials}
+
+
+def agreement(model, draws: int, seed: int, walk: int, actions: tuple) -> dict:
+    """How often the model predicts what the task's pymunk world does: every legal
+    action of ``actions`` in the distinct states of ``draws`` random legal walks, as
+    ``ipu agreement TASK --states DRAWS --walk WALK --seed SEED`` measures it."""
+    from ipu.cli.pymunk_world import arm_factory
+    from ipu.hardware import ArmError
+    from ipu.runtime.agreement import distinct, measure, random_states
+    schemas = set(actions) or None
+    states = distinct(model, random_states(model, draws, seed, walk, schemas))
+    result = measure(model, arm_factory(model.task.world), states, seed, schemas, (ArmError,))
+    return {"agreement": result.share, "placements": len(result.cases),
+            "states": result.states,
+            "stopped": sum(c.world_obs is None for c in result.cases)}
 
 
 def _stats(stats) -> dict:
@@ -83,7 +132,8 @@ def _model(task_path: str, prefs_path: str | None, params: tuple):
     from ipu.compiler.check import CheckOptions
     from ipu.dsl import load_prefs_file, load_task_file
     prefs = load_prefs_file(prefs_path) if prefs_path else None
-    overrides = param_overrides([f"{k}={v}" for k, v in params], "<experiment>")
+    from .spec import task_params
+    overrides = param_overrides([f"{k}={v}" for k, v in task_params(params)], "<experiment>")
     task = check_task(load_task_file(task_path), CheckOptions(overrides=overrides, prefs=prefs))
     prefs_text = Path(prefs_path).read_text(encoding="utf-8") if prefs_path else None
     model = compile_task(task, Path(task_path).read_text(encoding="utf-8"),

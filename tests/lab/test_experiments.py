@@ -137,7 +137,7 @@ def test_the_quick_protocol_of_every_experiment(tmp_path, shared_cache, monkeypa
     out = tmp_path / "results"
     assert main(["experiments", "--quick", "--out", str(out), "--quiet"]) == 0
     readme = (out / "README.md").read_text()
-    for eid in ("E1", "E2", "E3", "E4", "E5", "E6", "E7", "E8", "E9", "E10", "E13"):
+    for eid in ("E1", "E2", "E3", "E4", "E5", "E6", "E7", "E8", "E9", "E10", "E11", "E12", "E13"):
         assert f"## {eid}:" in readme
     shutil.rmtree(out / "cache")
 
@@ -167,3 +167,96 @@ def test_a_damaged_cache_file_is_run_again(folder, tmp_path, capsys):
     first.write_text('{"result": 5}')
     assert run(capsys, folder, out, "--workers", "1") == 0
     assert '"reward"' in first.read_text() or '"value"' in first.read_text()
+
+
+# A case of its own preference file, executed in the pymunk world after the model.
+ROBOT = """\
+ipu-experiment: 1
+id: E11
+title: The blue box on level 3
+task: {task}
+params: {{setting: robot, height_limit: 1, questions: 1}}
+cases:
+  - {{prefs: {prefs}, shell_mass: 0.01}}
+solvers: [cpgi]
+settings: {{length: 6, width: 4, particles: 100, iterations: 6}}
+protocol: {{policies: 1, episodes: 50, trials: 3}}
+quick: {{policies: 1, episodes: 50, trials: 3}}
+checks:
+  - {{metric: physics_constraint_rate, at_least: 0.0, says: a share}}
+"""
+
+
+def robot_folder(tmp_path, prefs) -> Path:
+    where = tmp_path / "robot"
+    where.mkdir()
+    (where / "e11.yaml").write_text(ROBOT.format(task=ROOT / "tasks" / "box_stacking.yaml",
+                                                 prefs=prefs))
+    return where
+
+
+def test_a_case_plans_with_its_preference_file_and_runs_in_pymunk(tmp_path, shared_cache,
+                                                                  monkeypatch, capsys):
+    monkeypatch.setenv("IPU_CACHE_DIR", str(shared_cache))
+    folder = robot_folder(tmp_path, ROOT / "tasks" / "prefs" / "blue_on_level_3.yaml")
+    out = tmp_path / "r"
+    assert run(capsys, folder, out, "--workers", "1") == 0
+    (label, seed, result), = numbers(out)
+    assert "prefs=blue_on_level_3" in label and result["trials"] == 3
+    for share in ("physics_success", "physics_constraint_rate", "constraint_rate"):
+        assert 0.0 <= result[share] <= 1.0
+    assert result["surprises"] >= 0 and result["replans"] >= 0
+    readme = (out / "README.md").read_text()
+    assert "| blue_on_level_3 | 0.01 | cpgi (constraint) | 1 |" in readme
+    assert "pymunk success" in readme and "shares of 3 trials per policy" in readme
+
+
+@pytest.mark.parametrize("text, words", [
+    (None, "preference file missing.yaml not found"),
+    ("ipu-prefs: 1\ntask: box_stacking\nconstrains: []\n", "bad.yaml:3:1: error: unknown key"),
+])
+def test_a_case_preference_file_that_is_not_one(tmp_path, capsys, text, words):
+    prefs = "missing.yaml"
+    if text is not None:
+        prefs = tmp_path / "bad.yaml"
+        prefs.write_text(text)
+    folder = robot_folder(tmp_path, prefs)
+    assert run(capsys, folder, tmp_path / "r") == 2
+    err = capsys.readouterr().err
+    assert words in err and err.count("error:") == 1, err
+    assert not (tmp_path / "r" / "README.md").exists()
+
+
+AGREEMENT = """\
+ipu-experiment: 1
+id: E12
+title: Model against physics
+task: {task}
+params: {{setting: basic}}
+grid: {{boxes: [2, 3]}}
+solvers: [agreement]
+actions: [{actions}]
+protocol: {{policies: 1, episodes: 12, walk: 3}}
+checks:
+  - {{metric: agreement, at_least: 0.0, says: a share}}
+"""
+
+
+def test_the_agreement_solver_compares_model_and_pymunk(tmp_path, shared_cache, monkeypatch,
+                                                       capsys):
+    monkeypatch.setenv("IPU_CACHE_DIR", str(shared_cache))
+    folder = tmp_path / "agree"
+    folder.mkdir()
+    (folder / "e12.yaml").write_text(AGREEMENT.format(
+        task=ROOT / "tasks" / "box_stacking.yaml", actions="place"))
+    out = tmp_path / "r"
+    assert run(capsys, folder, out, "--workers", "1") == 0
+    results = {label: result for label, _, result in numbers(out)}
+    assert set(results) == {"boxes=2, agreement", "boxes=3, agreement"}
+    for result in results.values():
+        assert result["placements"] > 0 and 0.0 <= result["agreement"] <= 1.0
+    assert "model = pymunk" in (out / "README.md").read_text()
+    (folder / "e12.yaml").write_text(AGREEMENT.format(
+        task=ROOT / "tasks" / "box_stacking.yaml", actions="plase"))
+    assert run(capsys, folder, tmp_path / "r2") == 2
+    assert "actions names 'plase'" in capsys.readouterr().err
