@@ -66,7 +66,7 @@ def run_experiments(args) -> int:
     except SweepError as exc:
         return bad_input(*exc.args)
     wall = time.perf_counter() - started
-    _write(plan, results, args, out, wall)
+    _write(plan, results, args, out, wall, cache)
     print(f"ipu experiments: {len(experiments)} experiment(s), "
           f"{sum(len(j) for _, j in plan)} jobs, {wall:.1f} s; wrote {out / 'README.md'}")
     return EXIT_OK
@@ -217,7 +217,7 @@ class _progress:
         return False
 
 
-def _write(plan, results, args, out: Path, wall: float) -> None:
+def _write(plan, results, args, out: Path, wall: float, cache) -> None:
     import platform
 
     from ipu.lab.report import draw, experiment_markdown, judge, summarize, write_json
@@ -236,6 +236,7 @@ def _write(plan, results, args, out: Path, wall: float) -> None:
                               "jobs": [{"label": j.label, "params": j.params,
                                         "solver": j.solver, "objective": j.objective,
                                         "seed": j.seed, "episodes": j.episodes,
+                                        "job_s": cache.seconds(j),
                                         "result": results[j.key]} for j in jobs],
                               "verdicts": [{"says": v.check.says, "holds": v.holds,
                                             "why": v.why} for v in verdicts]}
@@ -243,12 +244,17 @@ def _write(plan, results, args, out: Path, wall: float) -> None:
     where = f"on a Dask cluster ({args.dask})" if args.dask else f"{args.workers} worker(s)"
     command = "ipu experiments" + (" " + " ".join(args.ids) if args.ids else "") + \
         (" --quick" if args.quick else "")
+    jobs = [j for _, js in plan for j in js]
+    job_s = sum(cache.seconds(j) for j in jobs)
     head = ["# Results of the thesis' experiments", "",
             f"Produced by `{command}` ({'reduced' if args.quick else 'full'} protocol) "
-            f"in {wall:.0f} s of wall time with {where} on {machine}. Every number is "
-            "in `results.json`; the experiment files are in `experiments/`.", ""]
+            f"in {wall:.0f} s of wall time with {where} on {machine}; its {len(jobs)} jobs "
+            f"took {job_s:,.0f} s together where they ran (jobs read back from the cache "
+            "count the time they took when they ran). Every number is in `results.json`; "
+            "the experiment files are in `experiments/`.", ""]
     from ipu.runtime.documents import atomic_write_bytes
     atomic_write_bytes(out / "README.md", ("\n".join(head) + "\n" + "\n".join(sections))
                        .encode("utf-8"))
     write_json(out / "results.json", {"command": command, "wall_s": round(wall, 1),
+                                      "job_s": round(job_s, 1),
                                       "machine": machine, "experiments": raw})

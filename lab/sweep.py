@@ -16,6 +16,7 @@ import json
 import multiprocessing
 import os
 import sys
+import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
@@ -111,16 +112,25 @@ class Cache:
             result = json.loads(self.path(job).read_text(encoding="utf-8"))["result"]
         except (OSError, ValueError, KeyError, TypeError):
             return None
-        wanted = ("value", "refused") if job.solver == "exact" else ("reward", "success")
+        wanted = {"exact": ("value", "refused"), "agreement": ("agreement",)}.get(
+            job.solver, ("reward", "success"))
         if not isinstance(result, dict) or not any(k in result for k in wanted):
             return None                        # damaged: run the job again
         return result
 
-    def put(self, job: Job, result: dict) -> None:
+    def seconds(self, job: Job) -> float:
+        """How long the job took when it ran (0 when the file does not say)."""
+        try:
+            return float(json.loads(self.path(job).read_text(encoding="utf-8"))["job_s"])
+        except (OSError, ValueError, KeyError, TypeError):
+            return 0.0
+
+    def put(self, job: Job, result: dict, seconds: float = 0.0) -> None:
         self.folder.mkdir(parents=True, exist_ok=True)
         doc = {"job": {"label": job.label, "params": job.params, "solver": job.solver,
                        "objective": job.objective, "seed": job.seed,
-                       "episodes": job.episodes}, "result": result}
+                       "episodes": job.episodes}, "result": result,
+               "job_s": round(seconds, 2)}
         atomic_write_bytes(self.path(job), (json.dumps(doc, indent=1) + "\n").encode())
 
 
@@ -138,8 +148,8 @@ def run_jobs(jobs: list[Job], cache: Cache, workers: int = 1, dask: str | None =
                 done(job, True)
         else:
             pending.append(job)
-    for job, result in _run(pending, workers, dask):
-        cache.put(job, result)
+    for job, (result, seconds) in _run(pending, workers, dask):
+        cache.put(job, result, seconds)
         results[job.key] = result
         if done:
             done(job, False)
@@ -153,13 +163,13 @@ def _run(jobs: list[Job], workers: int, dask: str | None):
         yield from _on_dask(jobs, dask)
     elif workers <= 1:
         for job in jobs:
-            yield job, run_job(job)
+            yield job, timed_job(job)
     else:
         # spawn, not fork: a forked child would inherit numba's running thread pool
         context = multiprocessing.get_context("spawn")
         failed = None
         with ProcessPoolExecutor(workers, mp_context=context, initializer=_one_thread) as pool:
-            futures = {pool.submit(run_job, job): job for job in jobs}
+            futures = {pool.submit(timed_job, job): job for job in jobs}
             for future in as_completed(futures):
                 if future.exception() is not None:
                     failed = failed or future.exception()    # the others still finish
@@ -167,6 +177,13 @@ def _run(jobs: list[Job], workers: int, dask: str | None):
                 yield futures[future], future.result()
         if failed is not None:
             raise failed
+
+
+def timed_job(job: Job) -> tuple[dict, float]:
+    """A job's result and the seconds it took where it ran."""
+    started = time.perf_counter()
+    result = run_job(job)
+    return result, time.perf_counter() - started
 
 
 def _one_thread() -> None:
@@ -188,7 +205,7 @@ def _on_dask(jobs: list[Job], address: str):
         raise SweepError(f"--dask {address}: no scheduler answers there ({exc})",
                          "start one (dask scheduler) or give its tcp://HOST:PORT") from None
     try:
-        futures = {client.submit(run_job, job, key=f"ipu-{job.key}", pure=False): job
+        futures = {client.submit(timed_job, job, key=f"ipu-{job.key}", pure=False): job
                    for job in jobs}
         for future in arrived(list(futures)):
             yield futures[future], future.result()
