@@ -10,7 +10,7 @@ from ipu.runtime.policy_file import SOLVERS
 
 from .commands import (add_task_options, compile_checked, count, load_checked, seconds,
                        seed, unwritable)
-from .progress import planning_progress
+from .progress import hsvi_progress, planning_progress
 from .report import EXIT_OK, bad_input, print_warnings
 
 # Baselines and what they do: no plan, a rule applied at every step.
@@ -26,6 +26,9 @@ class BadPlanInput(Exception):
 # instead: box stacking's 10 boxes need 2,662,123 (about 10 minutes on a 2-core machine,
 # where PGI's plan is 28% worse); each box has multiplied the beliefs by 4 to 5.
 AUTO_EXACT_BELIEFS = 3_000_000
+# --solver auto plans a stochastic task with HSVI when `ipu check` bounds its state space
+# by this many states (RockSample(7,8): 10^4.5, 14,336 flat states)
+AUTO_HSVI_LOG10_STATES = 4.7
 
 
 # ---------------------------------------------------------------- plan
@@ -35,10 +38,14 @@ def add_plan(sub) -> None:
     p = sub.add_parser("plan", help="plan a policy graph and write a policy file",
                        description="Plan offline with policy graph improvement (pgi), its "
                        "constrained variant (cpgi), the exact solver for small tasks (exact: "
-                       "deterministic ones, or stochastic ones with a horizon), or a baseline: the thesis' random useful-action "
-                       "policy (random) or greedy one-step with belief tracking (greedy); "
-                       "auto: the exact optimum when the task is deterministic and small "
-                       "enough, else pgi (cpgi with constraints), the reason printed.",
+                       "deterministic ones, or stochastic ones with a horizon), heuristic "
+                       "search value iteration over the flat model with both bounds (hsvi: "
+                       "stochastic tasks of up to 100,000 states), or a baseline: the "
+                       "thesis' random useful-action policy (random) or greedy one-step "
+                       "with belief tracking (greedy); auto: the exact optimum when the "
+                       "task is deterministic and small enough, hsvi when it is stochastic "
+                       "and small enough, else pgi (cpgi with constraints), the reason "
+                       "printed.",
                        epilog="example: ipu plan tasks/box_stacking.yaml -p boxes=6 -o p.json")
     add_task_options(p)
     p.add_argument("--solver", choices=SOLVERS + ("auto",), default="pgi")
@@ -55,7 +62,8 @@ def add_plan(sub) -> None:
     p.add_argument("--time-limit", type=seconds(0, 31_536_000), default=None,
                    metavar="S",
                    help="pgi/cpgi: start no iteration after S seconds and keep the best "
-                   "graph so far (the plan then depends on the machine's speed)")
+                   "graph so far; hsvi: start no trial after S seconds (default 120) "
+                   "(the plan then depends on the machine's speed)")
     p.add_argument("--seed", type=seed, default=0, metavar="S",
                    help="random seed: the same task, settings and seed give the same "
                    "policy (default 0)")
@@ -116,7 +124,8 @@ def run_plan(args) -> int:
         numba.set_num_threads(max(1, min(args.threads, numba.config.NUMBA_NUM_THREADS)))
     start = time.perf_counter()
     try:
-        with planning_progress(args, settings.iterations) as progress:
+        with (hsvi_progress(args) if args.solver == "hsvi" else
+              planning_progress(args, settings.iterations)) as progress:
             graph, value, cvalue, iterations, converged, notes, honest = solve(
                 args, model, settings, progress)
     except BadPlanInput as exc:
@@ -149,8 +158,9 @@ def run_plan(args) -> int:
               "no graph and no planned value: ipu simulate runs it")
     else:
         shown = interval_text(honest) if honest else f"{value:.4f}"
+        steps = "trials" if args.solver == "hsvi" else "iterations"
         print(f"{args.output}: {args.solver} policy, value {shown} after {iterations} "
-              f"iterations ({'converged' if converged else 'not converged'}), planned in "
+              f"{steps} ({'converged' if converged else 'not converged'}), planned in "
               f"{plan_s:.2f} s (compile {model.compile_s:.2f} s)")
         if honest and args.solver == "cpgi":
             where = (f"of the {honest.episodes:,} fresh episodes" if honest.episodes
@@ -184,6 +194,8 @@ def solve(args, model, settings, progress=None):
         if model.task.constraints:
             notes.append(_ignored_constraints(model, "the exact solver"))
         return graph, result.value, None, 1, True, notes, None
+    if args.solver == "hsvi":
+        return _solve_hsvi(args, model, settings, progress)
     if args.solver in BASELINES:
         from ipu.runtime.graph import PolicyGraph
         import numpy as np
@@ -209,17 +221,51 @@ def solve(args, model, settings, progress=None):
             honest)
 
 
+def _solve_hsvi(args, model, settings, progress):
+    from ipu.compiler.errors import CheckError
+    from ipu.runtime.hsvi import DEFAULT_TIME_LIMIT, gap_text, plan_hsvi
+    auto = bool(getattr(args, "solver_reason", None))
+    if not 0 < model.discount < 1:
+        raise BadPlanInput(f"hsvi needs a discount below 1, not {model.discount:g}",
+                           "plan with --solver pgi")
+
+    try:
+        graph, result = plan_hsvi(model, settings.time_limit, settings.seed,
+                                  settings.particles, progress)
+    except CheckError as exc:
+        if not auto:
+            raise BadPlanInput(f"hsvi needs the flat model: {exc.message}",
+                               "plan with --solver pgi") from None
+        args.solver, args.solver_reason = "pgi", f"the flat model is too big: {exc.message}"
+        return solve(args, model, settings)          # (the progress shown is hsvi's)
+    limit = DEFAULT_TIME_LIMIT if settings.time_limit is None else settings.time_limit
+    notes = [f"HSVI bounds after {result.trials:,} trials, {result.seconds:.1f} s: "
+             f"{gap_text(result)}; the policy is worth the lower bound exactly "
+             f"({graph.width:,} nodes)"]
+    if result.timed_out:
+        notes.append(f"stopped at the time limit ({limit:g} s) before the gap closed")
+    if model.task.constraints:
+        notes.append(_ignored_constraints(model, "hsvi"))
+    return graph, result.lower, None, result.trials, result.converged, notes, None
+
+
 def auto_solver(model) -> tuple[str, str]:
     """(solver, why) for --solver auto: exact for a deterministic task without
-    constraints (it falls back to pgi when the search passes AUTO_EXACT_BELIEFS),
-    else cpgi for a task with constraints and pgi for the rest."""
+    constraints (it falls back to pgi when the search passes AUTO_EXACT_BELIEFS), hsvi
+    for a small stochastic one (pgi when its flat model is too big), else cpgi for a
+    task with constraints and pgi for the rest."""
     if model.task.constraints:
         n = len(model.task.constraints)
         return "cpgi", (f"the task has {n} constraint{'s' * (n != 1)}, which only the "
                         "constrained planner keeps")
+    log10 = model.task.stats.get("state_space_log10", float("inf"))
+    if model.n_uniforms and 0 < model.discount < 1 and log10 <= AUTO_HSVI_LOG10_STATES:
+        return "hsvi", (f"the task's steps draw random numbers and it has at most about "
+                        f"10^{log10:.1f} states: point-based search over its flat model, "
+                        "with the optimum's upper bound")
     if model.n_uniforms:
-        return "pgi", ("the task's steps draw random numbers, and the exact search over "
-                       "their outcomes is for small tasks with a short horizon")
+        return "pgi", ("the task's steps draw random numbers and it has about "
+                       f"10^{log10:.1f} states, too many for the flat model")
     return "exact", (f"the task is deterministic given its hidden values: the optimum, "
                      f"when the search needs at most {AUTO_EXACT_BELIEFS:,} beliefs")
 

@@ -38,3 +38,21 @@ def planning_progress(args, iterations: int):
         def show(it, value, cvalue, elapsed):
             bar.update(task, completed=it, value=value, cvalue=cvalue)
         yield show
+
+
+@contextlib.contextmanager
+def hsvi_progress(args, every: float = 5.0):
+    """Yields ``show(trial, lower, upper, elapsed)`` for runtime.hsvi, or None: a line
+    every ``every`` seconds (trials are many and short, and their number is not known
+    in advance, so there is no bar to fill)."""
+    if args.quiet or args.json:
+        yield None
+        return
+    shown = [0.0]
+
+    def show(trial, lower, upper, elapsed):
+        if elapsed >= shown[0] + every:
+            shown[0] = elapsed
+            print(f"planning: hsvi trial {trial:,}: {lower:.4f} ≤ optimum ≤ {upper:.4f} "
+                  f"({elapsed:.0f} s)", file=sys.stderr, flush=True)
+    yield show

@@ -19,7 +19,7 @@ from .graph import PolicyGraph
 
 FORMAT = "ipu-policy"
 VERSION = 1
-SOLVERS = ("pgi", "cpgi", "exact", "random", "greedy")
+SOLVERS = ("pgi", "cpgi", "exact", "hsvi", "random", "greedy")
 
 # Bounds on what a policy file may ask for, far beyond anything ipu plans, so that a
 # made-up file cannot make ipu allocate more than a few hundred megabytes.

@@ -44,10 +44,7 @@ def test_auto_keeps_constraints_with_cpgi(tmp_path, capsys):
     assert "constraint" in summary["solver_reason"]
 
 
-def test_auto_plans_a_stochastic_task_with_pgi(tmp_path, capsys):
-    summary, _ = planned(tmp_path, capsys, "tasks/tiger.yaml", "--solver", "auto",
-                         "--iterations", "2", "--width", "3", "--length", "3")
-    assert summary["solver"] == "pgi" and "random numbers" in summary["solver_reason"]
+# a stochastic task: hsvi when small, pgi when big (tests/runtime/test_plan_hsvi.py)
 
 
 def test_a_time_limit_stops_planning_with_the_best_graph_so_far(box_model):

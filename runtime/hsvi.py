@@ -1,0 +1,451 @@
+"""HSVI: heuristic search value iteration over a flat POMDP, with both bounds.
+
+Smith & Simmons, "Heuristic search value iteration for POMDPs" (UAI 2004) and
+"Point-based POMDP algorithms: improved analysis and implementation" (UAI 2005). The
+value at every belief is kept between two bounds:
+
+- a lower bound: alpha vectors, each the exact value of a conditional plan (its action
+  and, per observation, the vector to continue with), starting from the blind plans
+  (one action forever). Following the best plan at the start belief earns the lower
+  bound in expectation, so the policy this returns is worth what it says.
+- an upper bound: the fully observable (MDP) values at the corners of the belief
+  simplex, tightened by points (belief, value) through the sawtooth interpolation.
+
+A trial walks down from the start belief, taking the action the upper bound likes best
+and the observation whose successor has the largest weighted excess gap, until the gap
+there is below ``epsilon * gamma^-depth``; on the way back every belief on the path gets
+a backup of both bounds. The gap at the start belief is a certificate: the optimum lies
+between the two numbers. Beliefs are sparse (the states they allow), so a task's
+states may number tens of thousands when its beliefs stay narrow (RockSample: the
+robot's cell is always known).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit
+
+from .graph import PolicyGraph
+
+MAX_STATES = 100_000
+MAX_DEPTH = 500
+
+
+@dataclass
+class HSVIResult:
+    lower: float                      # at the start belief: the policy's value
+    upper: float                      # at the start belief: no policy does better
+    graph: PolicyGraph                # flat actions and observations; one periodic layer
+    trials: int
+    backups: int
+    vectors: int
+    points: int
+    seconds: float
+    converged: bool                   # the gap closed to ``target_gap``
+    timed_out: bool
+    history: list = field(default_factory=list)   # (trial, lower, upper, seconds)
+
+    @property
+    def gap(self) -> float:
+        return self.upper - self.lower
+
+
+class _Flat:
+    """The flat model as numba-friendly arrays: T per action in CSR rows."""
+
+    def __init__(self, flat):
+        S, A, Z = flat.shape
+        if S > MAX_STATES:
+            raise ValueError(f"{S:,} states is too many for the HSVI solver "
+                             f"(limit {MAX_STATES:,})")
+        if not 0 < flat.discount < 1:
+            raise ValueError(f"HSVI needs a discount below 1, not {flat.discount}")
+        a, s, t = np.asarray(flat.T_index, np.int64).T
+        p = np.asarray(flat.T_prob, np.float64)
+        order = np.lexsort((t, s, a))
+        a, s, t, p = a[order], s[order], t[order], p[order]
+        rows = a * S + s
+        self.ptr = np.searchsorted(rows, np.arange(A * S + 1)).astype(np.int64)
+        self.col, self.val = t.astype(np.int64), p
+        self.O = np.ascontiguousarray(flat.O, np.float64)           # [A, S, Z]
+        self.R = np.ascontiguousarray(flat.R, np.float64)           # [A, S]
+        self.gamma = float(flat.discount)
+        self.S, self.A, self.Z = S, A, Z
+        start = np.asarray(flat.start, np.float64)
+        self.start_idx = np.flatnonzero(start > 0).astype(np.int64)
+        self.start_p = start[self.start_idx] / start[self.start_idx].sum()
+
+
+# ---------------------------------------------------------------- kernels
+
+
+@njit(cache=True)
+def _mdp_values(ptr, col, val, R, gamma, S, A, tol):
+    """The fully observable optimum per state: an upper bound at the corners."""
+    V = np.zeros(S)
+    for _ in range(100_000):
+        delta = 0.0
+        for s in range(S):
+            best = -np.inf
+            for a in range(A):
+                q = R[a, s]
+                r = a * S + s
+                for j in range(ptr[r], ptr[r + 1]):
+                    q += gamma * val[j] * V[col[j]]
+                if q > best:
+                    best = q
+            d = abs(best - V[s])
+            if d > delta:
+                delta = d
+            V[s] = best
+        if delta < tol:
+            break
+    return V
+
+
+@njit(cache=True)
+def _blind_values(ptr, col, val, R, gamma, S, A, tol):
+    """The value of one action forever, per action and state: plans of the lower bound."""
+    V = np.zeros((A, S))
+    for a in range(A):
+        for _ in range(100_000):
+            delta = 0.0
+            for s in range(S):
+                q = R[a, s]
+                r = a * S + s
+                for j in range(ptr[r], ptr[r + 1]):
+                    q += gamma * val[j] * V[a, col[j]]
+                d = abs(q - V[a, s])
+                if d > delta:
+                    delta = d
+                V[a, s] = q
+            if delta < tol:
+                break
+    return V
+
+
+@njit(cache=True)
+def _after(ptr, col, val, S, b_idx, b_p, a, acc, slot, touched):
+    """The state distribution after action a from belief b, sparse: (states, mass).
+    ``acc``, ``slot`` are scratch arrays of size S (slot must be all -1 on entry)."""
+    n = 0
+    for i in range(b_idx.shape[0]):
+        r = a * S + b_idx[i]
+        for j in range(ptr[r], ptr[r + 1]):
+            t = col[j]
+            if slot[t] < 0:
+                slot[t] = n
+                touched[n] = t
+                acc[n] = 0.0
+                n += 1
+            acc[slot[t]] += b_p[i] * val[j]
+    idx = touched[:n].copy()
+    mass = acc[:n].copy()
+    for i in range(n):
+        slot[idx[i]] = -1
+    return idx, mass
+
+
+@njit(cache=True)
+def _lower_at(alphas, K, idx, w):
+    """max_k alpha_k . w over the first K vectors (w need not be normalised)."""
+    best, arg = -np.inf, 0
+    for k in range(K):
+        v = 0.0
+        for i in range(idx.shape[0]):
+            v += alphas[k, idx[i]] * w[i]
+        if v > best:
+            best, arg = v, k
+    return best, arg
+
+
+@njit(cache=True)
+def _upper_at(corner, pt_ptr, pt_idx, pt_p, pt_gain, head, link, idx, p, dense):
+    """The sawtooth upper bound at the normalised belief (idx, p). A point helps only
+    when its support lies inside the belief's, so only the points whose first support
+    state the belief allows are looked at (``head[s]``: the latest such point of state
+    s, ``link[k]``: the one before it). ``dense``: scratch of size S, zero on entry and
+    on return."""
+    base = 0.0
+    for i in range(idx.shape[0]):
+        dense[idx[i]] = p[i]
+        base += corner[idx[i]] * p[i]
+    best = base
+    for i in range(idx.shape[0]):
+        k = head[idx[i]]
+        while k >= 0:
+            ratio = np.inf
+            for j in range(pt_ptr[k], pt_ptr[k + 1]):
+                r = dense[pt_idx[j]] / pt_p[j]
+                if r < ratio:
+                    ratio = r
+                    if ratio == 0.0:
+                        break
+            if ratio > 0.0 and ratio < np.inf:
+                v = base + ratio * pt_gain[k]
+                if v < best:
+                    best = v
+            k = link[k]
+    for i in range(idx.shape[0]):
+        dense[idx[i]] = 0.0
+    return best
+
+
+@njit(cache=True)
+def _expand(ptr, col, val, O, R, gamma, S, A, Z, b_idx, b_p, alphas, K, corner, pt_ptr,
+            pt_idx, pt_p, pt_gain, head, link, acc, slot, touched, dense, with_lower):
+    """Per action the backed-up lower and upper bounds at b; per (action, observation)
+    its probability, the best vector for the successor, and the successor's bounds."""
+    q_low = np.zeros(A)
+    q_up = np.zeros(A)
+    prob = np.zeros((A, Z))
+    arg = np.zeros((A, Z), np.int64)
+    low = np.zeros((A, Z))
+    up = np.zeros((A, Z))
+    for a in range(A):
+        r = 0.0
+        for i in range(b_idx.shape[0]):
+            r += b_p[i] * R[a, b_idx[i]]
+        q_low[a] = r
+        q_up[a] = r
+        idx, mass = _after(ptr, col, val, S, b_idx, b_p, a, acc, slot, touched)
+        w = np.empty(idx.shape[0])
+        for o in range(Z):
+            po = 0.0
+            for i in range(idx.shape[0]):
+                w[i] = mass[i] * O[a, idx[i], o]
+                po += w[i]
+            prob[a, o] = po
+            if po <= 1e-15:
+                continue
+            if with_lower:
+                v, k = _lower_at(alphas, K, idx, w)
+                arg[a, o] = k
+                low[a, o] = v / po
+                q_low[a] += gamma * v
+            keep = w > 0
+            u = _upper_at(corner, pt_ptr, pt_idx, pt_p, pt_gain, head, link, idx[keep],
+                          w[keep] / po, dense)
+            up[a, o] = u
+            q_up[a] += gamma * po * u
+    return q_low, q_up, prob, arg, low, up
+
+
+@njit(cache=True)
+def _successor(ptr, col, val, O, S, b_idx, b_p, a, o, acc, slot, touched):
+    idx, mass = _after(ptr, col, val, S, b_idx, b_p, a, acc, slot, touched)
+    w = np.empty(idx.shape[0])
+    for i in range(idx.shape[0]):
+        w[i] = mass[i] * O[a, idx[i], o]
+    keep = w > 0
+    w = w[keep]
+    return idx[keep], w / w.sum()
+
+
+@njit(cache=True)
+def _new_alpha(ptr, col, val, O, R, gamma, S, Z, a, arg_a, alphas, out):
+    """out[s] = R[a, s] + gamma * sum_s' T(s, a, s') sum_o O(a, s', o) alpha_{arg[o]}(s')."""
+    for s in range(S):
+        v = R[a, s]
+        r = a * S + s
+        for j in range(ptr[r], ptr[r + 1]):
+            t = col[j]
+            f = 0.0
+            for o in range(Z):
+                f += O[a, t, o] * alphas[arg_a[o], t]
+            v += gamma * val[j] * f
+        out[s] = v
+
+
+# ---------------------------------------------------------------- the solver
+
+
+class _Bounds:
+    """The growing lower bound (vectors and their plans) and upper bound (points)."""
+
+    def __init__(self, m: _Flat, blind: np.ndarray, corner: np.ndarray):
+        self.m = m
+        A, S, Z = m.A, m.S, m.Z
+        self.alphas = np.zeros((max(64, 4 * A), S))
+        self.alphas[:A] = blind
+        self.K = A
+        self.plan_action = np.zeros(len(self.alphas), np.int64)
+        self.plan_action[:A] = np.arange(A)
+        self.plan_next = np.zeros((len(self.alphas), Z), np.int64)
+        self.plan_next[:A] = np.arange(A)[:, None]
+        self.plan_value = np.zeros(len(self.alphas))     # at the belief it was made for
+        self.plan_value[:A] = blind[:, m.start_idx] @ m.start_p
+        self.corner = corner
+        self.pt_ptr = np.zeros(1, np.int64)
+        self.pt_idx = np.zeros(0, np.int64)
+        self.pt_p = np.zeros(0)
+        self.pt_gain = np.zeros(0)
+        self.head = -np.ones(S, np.int64)
+        self.link = np.zeros(0, np.int64)
+        self.P = 0
+        self.acc = np.zeros(S)
+        self.slot = -np.ones(S, np.int64)
+        self.touched = np.zeros(S, np.int64)
+        self.dense = np.zeros(S)
+        self.backups = 0
+
+    def expand(self, b, with_lower=True):
+        m, f = self, self.m
+        return _expand(f.ptr, f.col, f.val, f.O, f.R, f.gamma, f.S, f.A, f.Z, b[0], b[1],
+                       m.alphas, m.K, m.corner, m.pt_ptr, m.pt_idx, m.pt_p, m.pt_gain,
+                       m.head, m.link, m.acc, m.slot, m.touched, m.dense, with_lower)
+
+    def lower(self, b) -> float:
+        return _lower_at(self.alphas, self.K, b[0], b[1])[0]
+
+    def upper(self, b) -> float:
+        return _upper_at(self.corner, self.pt_ptr, self.pt_idx, self.pt_p, self.pt_gain,
+                         self.head, self.link, b[0], b[1], self.dense)
+
+    def successor(self, b, a: int, o: int):
+        f = self.m
+        return _successor(f.ptr, f.col, f.val, f.O, f.S, b[0], b[1], a, o, self.acc,
+                          self.slot, self.touched)
+
+    def update(self, b) -> tuple[float, float]:
+        """Back up both bounds at b; returns (lower, upper) there after the backup."""
+        q_low, q_up, _, arg, _, _ = self.expand(b)
+        self.backups += 1
+        a = int(np.argmax(q_low))
+        low, up = self.lower(b), self.upper(b)
+        if q_low[a] > low + 1e-12:
+            self._add_vector(a, arg[a], float(q_low[a]))
+            low = q_low[a]
+        if q_up.max() < up - 1e-12:
+            self._add_point(b, float(q_up.max()))
+            up = float(q_up.max())
+        return low, up
+
+    def _add_vector(self, a: int, successors, value: float) -> None:
+        if self.K == len(self.alphas):
+            grow = len(self.alphas)
+            self.alphas = np.concatenate([self.alphas, np.zeros_like(self.alphas)])
+            self.plan_action = np.concatenate([self.plan_action, np.zeros(grow, np.int64)])
+            self.plan_next = np.concatenate([self.plan_next,
+                                             np.zeros((grow, self.m.Z), np.int64)])
+            self.plan_value = np.concatenate([self.plan_value, np.zeros(grow)])
+        f = self.m
+        _new_alpha(f.ptr, f.col, f.val, f.O, f.R, f.gamma, f.S, f.Z, a,
+                   np.ascontiguousarray(successors), self.alphas, self.alphas[self.K])
+        self.plan_action[self.K] = a
+        self.plan_next[self.K] = successors
+        self.plan_value[self.K] = value
+        self.K += 1
+
+    def _add_point(self, b, value: float) -> None:
+        idx, p = b
+        self.pt_idx = np.concatenate([self.pt_idx, idx])
+        self.pt_p = np.concatenate([self.pt_p, p])
+        self.pt_ptr = np.append(self.pt_ptr, self.pt_ptr[-1] + len(idx))
+        self.pt_gain = np.append(self.pt_gain, value - float(self.corner[idx] @ p))
+        first = int(idx.min())
+        self.link = np.append(self.link, self.head[first])
+        self.head[first] = self.P
+        self.P += 1
+
+
+def solve_hsvi(flat, time_limit: float = 60.0, target_gap: float = 1e-3,
+               max_trials: int = 1_000_000, progress=None) -> HSVIResult:
+    """Trials from the start belief until the gap there is below ``target_gap`` or the
+    time limit has passed (checked between trials)."""
+    started = time.perf_counter()
+    m = _Flat(flat)
+    tol = 1e-6 * (1 - m.gamma)
+    corner = _mdp_values(m.ptr, m.col, m.val, m.R, m.gamma, m.S, m.A, tol)
+    blind = _blind_values(m.ptr, m.col, m.val, m.R, m.gamma, m.S, m.A, tol)
+    bounds = _Bounds(m, blind, corner)
+    root = (m.start_idx, m.start_p)
+    low, up = bounds.update(root)
+    history, trials, timed_out = [(0, low, up, time.perf_counter() - started)], 0, False
+    while up - low > target_gap and trials < max_trials:
+        if time.perf_counter() - started >= time_limit:
+            timed_out = True
+            break
+        epsilon = 0.5 * (up - low)
+        _trial(bounds, root, epsilon, m.gamma)
+        low, up = bounds.lower(root), bounds.upper(root)
+        trials += 1
+        history.append((trials, low, up, time.perf_counter() - started))
+        if progress:
+            progress(trials, low, up, time.perf_counter() - started)
+    graph = _plan_graph(bounds, root, low)
+    return HSVIResult(low, up, graph, trials, bounds.backups, bounds.K, bounds.P,
+                      time.perf_counter() - started, up - low <= target_gap, timed_out,
+                      history)
+
+
+def _trial(bounds: _Bounds, root, epsilon: float, gamma: float) -> None:
+    """One HSVI trial: down by the upper bound's action and the observation of largest
+    weighted excess, then both bounds backed up along the path, deepest first."""
+    path, b = [], root
+    for depth in range(MAX_DEPTH):
+        # the stored bounds decide: a backed-up gap that is already small still needs
+        # its backup, or the parents never see it
+        if bounds.upper(b) - bounds.lower(b) <= epsilon * gamma ** -depth:
+            break
+        _, q_up, prob, _, _, up = bounds.expand(b, with_lower=False)
+        path.append(b)
+        a = int(np.argmax(q_up))
+        low = np.array([bounds.lower(bounds.successor(b, a, o)) if prob[a, o] > 1e-15
+                        else 0.0 for o in range(len(prob[a]))])
+        excess = prob[a] * (up[a] - low - epsilon * gamma ** -(depth + 1))
+        o = int(np.argmax(excess))
+        if excess[o] <= 0:
+            break
+        b = bounds.successor(b, a, o)
+    for b in reversed(path):
+        bounds.update(b)
+
+
+def _plan_graph(bounds: _Bounds, root, value: float) -> PolicyGraph:
+    """The plans reachable from the best vector at the start belief, as one periodic
+    layer (node 0 the start): a finite-state controller worth ``value``."""
+    first = _lower_at(bounds.alphas, bounds.K, root[0], root[1])[1]
+    order, seen = [first], {first: 0}
+    for k in order:
+        for n in bounds.plan_next[k]:
+            if int(n) not in seen:
+                seen[int(n)] = len(order)
+                order.append(int(n))
+    action = np.array([[bounds.plan_action[k] for k in order]], np.int32)
+    nxt = np.array([[[seen[int(n)] for n in bounds.plan_next[k]] for k in order]], np.int32)
+    values = np.array([[bounds.plan_value[k] for k in order]])
+    values[0, 0] = value
+    return PolicyGraph(action, nxt, values, np.ones_like(values), periodic=True)
+
+
+def gap_text(result: HSVIResult) -> str:
+    rel = result.gap / abs(result.upper) if result.upper else math.inf
+    return (f"{result.lower:.4f} ≤ optimum ≤ {result.upper:.4f} (gap {result.gap:.4g}, "
+            f"{100 * rel:.3g}%)")
+
+
+DEFAULT_TIME_LIMIT = 120.0            # seconds, when the caller gives none
+
+
+def plan_hsvi(model, time_limit: float | None = None, seed: int = 0, particles: int = 1000,
+              progress=None, max_states: int = MAX_STATES):
+    """HSVI over the task's flat model: (graph in the model's own symbols, HSVIResult).
+    Raises CheckError when the flat model has more than ``max_states`` states."""
+    from ipu.compiler.export import enumerate_model
+
+    from .flat_pgi import FlatPlan, to_model_graph
+    from .pgi import measure_reach
+    flat = enumerate_model(model.task, max_states)
+    result = solve_hsvi(flat, DEFAULT_TIME_LIMIT if time_limit is None else time_limit,
+                        progress=progress)
+    plan = FlatPlan(result.graph, result.lower, result.trials, result.converged,
+                    result.seconds, result.history, result.timed_out)
+    graph = to_model_graph(plan, flat, model)
+    S0 = model.sample_initial(particles, seed)
+    measure_reach(model, graph, S0, np.full(len(S0), 1.0 / len(S0)), seed)
+    return graph, result

@@ -1,0 +1,55 @@
+"""`ipu plan --solver hsvi` (and auto's choice of it for small stochastic tasks): the
+policy is the controller of the lower bound, its value the bound, the upper bound in
+the note; it runs in the model like any policy; what it cannot plan is refused."""
+
+import json
+
+import pytest
+
+from ipu.cli import plan_cmd
+from ipu.cli.main import main
+
+pytestmark = pytest.mark.usefixtures("isolated_cache")
+
+
+def planned(tmp_path, capsys, *args):
+    out = tmp_path / "p.json"
+    assert main(["plan", *args, "--quiet", "--json", "-o", str(out)]) == 0
+    return json.loads(capsys.readouterr().out), json.loads(out.read_text()), out
+
+
+def test_auto_plans_tiger_with_hsvi_and_the_policy_earns_its_value(tmp_path, capsys):
+    summary, doc, out = planned(tmp_path, capsys, "tasks/tiger.yaml", "--solver", "auto")
+    assert summary["solver"] == doc["solver"]["name"] == "hsvi"
+    assert "point-based search" in summary["solver_reason"]
+    assert summary["value"] == pytest.approx(19.371, abs=2e-3)     # the optimum
+    bounds = next(n for n in summary["notes"] if n.startswith("HSVI bounds"))
+    assert "≤ optimum ≤" in bounds and summary["converged"]
+    assert main(["simulate", str(out), "--episodes", "20000", "--seed", "3", "--json"]) == 0
+    stats = json.loads(capsys.readouterr().out)
+    half = stats["ci95_discounted_reward"]
+    assert abs(stats["mean_discounted_reward"] - summary["value"]) < 1.5 * half
+
+
+def test_a_time_limit_stops_the_trials(tmp_path, capsys):
+    summary, _, _ = planned(tmp_path, capsys, "tasks/rock_sample.yaml", "--solver", "hsvi",
+                            "--time-limit", "0.5")
+    assert not summary["converged"]
+    assert any(n.startswith("stopped at the time limit (0.5 s)") for n in summary["notes"])
+
+
+def test_auto_leaves_big_stochastic_tasks_to_pgi(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(plan_cmd, "AUTO_HSVI_LOG10_STATES", 0.1)
+    summary, _, _ = planned(tmp_path, capsys, "tasks/tiger.yaml", "--solver", "auto",
+                            "--iterations", "2")
+    assert summary["solver"] == "pgi"
+    assert "too many for the flat model" in summary["solver_reason"]
+
+
+def test_hsvi_refuses_an_undiscounted_task(tmp_path, capsys):
+    code = main(["plan", "tasks/rock_sample.yaml", "-p", "discount=1", "--solver", "hsvi",
+                 "--quiet", "-o", str(tmp_path / "p.json")])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "hsvi needs a discount below 1" in err and err.count("error:") == 1
+    assert not (tmp_path / "p.json").exists()
