@@ -152,15 +152,16 @@ def _after(ptr, col, val, S, b_idx, b_p, a, acc, slot, touched):
 
 @njit(cache=True)
 def _lower_at(alphas, K, idx, w):
-    """max_k alpha_k . w over the first K vectors (w need not be normalised)."""
-    best, arg = -np.inf, 0
-    for k in range(K):
-        v = 0.0
-        for i in range(idx.shape[0]):
-            v += alphas[k, idx[i]] * w[i]
-        if v > best:
-            best, arg = v, k
-    return best, arg
+    """max_k alpha_k . w over the first K vectors (w need not be normalised).
+    ``alphas`` is [S, capacity]: a state's values of every vector are contiguous."""
+    values = np.zeros(K)
+    for i in range(idx.shape[0]):
+        row = alphas[idx[i]]
+        wi = w[i]
+        for k in range(K):
+            values[k] += row[k] * wi
+    arg = np.argmax(values)
+    return values[arg], arg
 
 
 @njit(cache=True)
@@ -247,8 +248,9 @@ def _successor(ptr, col, val, O, S, b_idx, b_p, a, o, acc, slot, touched):
 
 
 @njit(cache=True)
-def _new_alpha(ptr, col, val, O, R, gamma, S, Z, a, arg_a, alphas, out):
-    """out[s] = R[a, s] + gamma * sum_s' T(s, a, s') sum_o O(a, s', o) alpha_{arg[o]}(s')."""
+def _new_alpha(ptr, col, val, O, R, gamma, S, Z, a, arg_a, alphas, k_new):
+    """alphas[s, k_new] = R[a, s] + gamma * sum_s' T(s, a, s') sum_o O(a, s', o)
+    alpha_{arg[o]}(s')."""
     for s in range(S):
         v = R[a, s]
         r = a * S + s
@@ -256,9 +258,9 @@ def _new_alpha(ptr, col, val, O, R, gamma, S, Z, a, arg_a, alphas, out):
             t = col[j]
             f = 0.0
             for o in range(Z):
-                f += O[a, t, o] * alphas[arg_a[o], t]
+                f += O[a, t, o] * alphas[t, arg_a[o]]
             v += gamma * val[j] * f
-        out[s] = v
+        alphas[s, k_new] = v
 
 
 # ---------------------------------------------------------------- the solver
@@ -270,22 +272,24 @@ class _Bounds:
     def __init__(self, m: _Flat, blind: np.ndarray, corner: np.ndarray):
         self.m = m
         A, S, Z = m.A, m.S, m.Z
-        self.alphas = np.zeros((max(64, 4 * A), S))
-        self.alphas[:A] = blind
+        capacity = max(64, 4 * A)
+        self.alphas = np.zeros((S, capacity))              # [state, vector]
+        self.alphas[:, :A] = blind.T
         self.K = A
-        self.plan_action = np.zeros(len(self.alphas), np.int64)
+        self.plan_action = np.zeros(capacity, np.int64)
         self.plan_action[:A] = np.arange(A)
-        self.plan_next = np.zeros((len(self.alphas), Z), np.int64)
+        self.plan_next = np.zeros((capacity, Z), np.int64)
         self.plan_next[:A] = np.arange(A)[:, None]
-        self.plan_value = np.zeros(len(self.alphas))     # at the belief it was made for
+        self.plan_value = np.zeros(capacity)              # at the belief it was made for
         self.plan_value[:A] = blind[:, m.start_idx] @ m.start_p
         self.corner = corner
-        self.pt_ptr = np.zeros(1, np.int64)
-        self.pt_idx = np.zeros(0, np.int64)
-        self.pt_p = np.zeros(0)
-        self.pt_gain = np.zeros(0)
+        # points: arrays with room to grow (the first P, and pt_ptr[P] entries, in use)
+        self.pt_ptr = np.zeros(1025, np.int64)
+        self.pt_idx = np.zeros(65536, np.int64)
+        self.pt_p = np.zeros(65536)
+        self.pt_gain = np.zeros(1024)
         self.head = -np.ones(S, np.int64)
-        self.link = np.zeros(0, np.int64)
+        self.link = np.zeros(1024, np.int64)
         self.P = 0
         self.acc = np.zeros(S)
         self.slot = -np.ones(S, np.int64)
@@ -326,16 +330,16 @@ class _Bounds:
         return low, up
 
     def _add_vector(self, a: int, successors, value: float) -> None:
-        if self.K == len(self.alphas):
-            grow = len(self.alphas)
-            self.alphas = np.concatenate([self.alphas, np.zeros_like(self.alphas)])
+        if self.K == self.alphas.shape[1]:
+            grow = self.alphas.shape[1]
+            self.alphas = np.concatenate([self.alphas, np.zeros_like(self.alphas)], axis=1)
             self.plan_action = np.concatenate([self.plan_action, np.zeros(grow, np.int64)])
             self.plan_next = np.concatenate([self.plan_next,
                                              np.zeros((grow, self.m.Z), np.int64)])
             self.plan_value = np.concatenate([self.plan_value, np.zeros(grow)])
         f = self.m
         _new_alpha(f.ptr, f.col, f.val, f.O, f.R, f.gamma, f.S, f.Z, a,
-                   np.ascontiguousarray(successors), self.alphas, self.alphas[self.K])
+                   np.ascontiguousarray(successors), self.alphas, self.K)
         self.plan_action[self.K] = a
         self.plan_next[self.K] = successors
         self.plan_value[self.K] = value
@@ -343,14 +347,28 @@ class _Bounds:
 
     def _add_point(self, b, value: float) -> None:
         idx, p = b
-        self.pt_idx = np.concatenate([self.pt_idx, idx])
-        self.pt_p = np.concatenate([self.pt_p, p])
-        self.pt_ptr = np.append(self.pt_ptr, self.pt_ptr[-1] + len(idx))
-        self.pt_gain = np.append(self.pt_gain, value - float(self.corner[idx] @ p))
+        P, used = self.P, int(self.pt_ptr[self.P])
+        if P + 1 == len(self.pt_gain):
+            self.pt_gain = _grown(self.pt_gain)
+            self.link = _grown(self.link)
+            self.pt_ptr = _grown(self.pt_ptr)
+        while used + len(idx) > len(self.pt_idx):
+            self.pt_idx, self.pt_p = _grown(self.pt_idx), _grown(self.pt_p)
+        self.pt_idx[used:used + len(idx)] = idx
+        self.pt_p[used:used + len(idx)] = p
+        self.pt_ptr[P + 1] = used + len(idx)
+        self.pt_gain[P] = value - float(self.corner[idx] @ p)
         first = int(idx.min())
-        self.link = np.append(self.link, self.head[first])
-        self.head[first] = self.P
+        self.link[P] = self.head[first]
+        self.head[first] = P
         self.P += 1
+
+
+def _grown(array: np.ndarray) -> np.ndarray:
+    """The array with twice the room, its contents kept."""
+    out = np.zeros(2 * len(array), array.dtype)
+    out[:len(array)] = array
+    return out
 
 
 def solve_hsvi(flat, time_limit: float = 60.0, target_gap: float = 1e-3,
