@@ -7,7 +7,7 @@ import numpy as np
 from . import passes
 from .execute import ModelWorld
 from .planner import planner_for
-from .simulate import oracle_mask, summarize
+from .simulate import SIMULATION_STEPS, oracle_mask, summarize
 from .tracking import ParticleBelief
 
 
@@ -30,7 +30,7 @@ def simulate_greedy(model, episodes: int, seed: int, particles: int = 300,
     ahead is worth."""
     p = planner_for(model)
     S0 = model.sample_initial(episodes, seed + 7919)
-    limit = max_steps or model.horizon or 1000
+    limit = max_steps or model.horizon or SIMULATION_STEPS
     gamma, is_oracle = float(model.discount), oracle_mask(model)
     disc, steps = np.zeros(episodes), np.zeros(episodes, np.int64)
     final, kept = np.zeros(episodes, np.int64), np.ones(episodes, np.bool_)

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .pgi import PGISettings, SettingsError, plan_pgi
+from .simulate import SIMULATION_STEPS
 from .rng import uniform
 from .tracking import NO_ANSWER, ParticleBelief
 from .users import (NoisyUser, TerminalUser, TruthfulUser, answers_of,  # noqa: F401
@@ -111,7 +112,10 @@ def execute(model, graph, world, user, settings: PGISettings, seed: int = 0,
     belief = ParticleBelief(model, settings.particles, seed)
     trial, gamma = Trial(belief=belief), float(model.discount)
     reanchor = not getattr(world, "follows_model", True)
-    limit = max_steps or model.horizon or 10 * graph.length
+    # without a horizon: a periodic graph (a controller) runs as long as simulation lets
+    # an episode run; a finite graph ten times its length (replanning extends it)
+    limit = max_steps or model.horizon or (SIMULATION_STEPS if graph.periodic
+                                           else 10 * graph.length)
     layer, q, why = 0, 0, None
     for t in range(limit):
         if why is None and not belief.legal(int(graph.action[layer, q])):

@@ -53,3 +53,13 @@ def test_hsvi_refuses_an_undiscounted_task(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "hsvi needs a discount below 1" in err and err.count("error:") == 1
     assert not (tmp_path / "p.json").exists()
+
+
+def test_ipu_run_follows_the_controller_to_the_end(tmp_path, capsys):
+    """A one-layer periodic controller on a task without a horizon runs until the task
+    ends (RockSample(4,4): the exit), not ten steps as a finite graph would."""
+    summary, _, out = planned(tmp_path, capsys, "tasks/rock_sample.yaml", "--solver", "hsvi")
+    assert summary["value"] == pytest.approx(19.01, abs=0.01)
+    assert main(["run", str(out), "--seed", "3", "--json"]) == 0
+    trial = json.loads(capsys.readouterr().out)
+    assert trial["success"] and trial["actions"] > 10 and trial["replans"] == 0
