@@ -149,15 +149,23 @@ QUICK_POMDP = dict(length=4, width=4, iterations=5)
 
 
 def bench_pomdp(name: str, runs: int, quick: bool = False) -> dict:
-    """PGI on a standard benchmark: warm planning time, and the value of the plan."""
+    """PGI and HSVI on a standard benchmark: warm planning time and the value of the
+    plan; HSVI's time includes building the flat model, and its bounds bracket the
+    optimum."""
     from ipu.runtime.evaluation import plan_value
+    from ipu.runtime.hsvi import plan_hsvi
     from ipu.runtime.pgi import PGISettings, plan_pgi
     label, path, params, settings, published = POMDPS[name]
     model = load(path, params)
     chosen = PGISettings(**(QUICK_POMDP if quick else settings))
     seconds, result = timed(lambda: plan_pgi(model, chosen), runs)
+    hsvi_s, (_, bounds) = timed(lambda: plan_hsvi(model, HSVI_SECONDS), runs)
     return {"task": label, "plan_s": seconds, "value": plan_value(model, result, chosen).value,
+            "hsvi_s": hsvi_s, "hsvi_lower": bounds.lower, "hsvi_upper": bounds.upper,
             "published": published}
+
+
+HSVI_SECONDS = 60.0                   # the most an HSVI plan of the benchmarks may take
 
 
 PARTS = ("compile", "step", "planning", "pomdp")
@@ -211,9 +219,11 @@ def markdown(report: dict) -> str:
             lines.append(f"| {row['boxes']} | {row['plan_s']:.2f} | {row['iterations']} | "
                          f"{row['value']:.2f} | {exact} | {gap} |")
     if "pomdp" in report:
-        lines += ["", "| benchmark | plan s (warm) | PGI value | published |",
-                  "|---|---:|---:|---:|"]
+        lines += ["", "| benchmark | PGI plan s (warm) | PGI value | HSVI plan s | "
+                  "HSVI bounds (policy – optimum's upper bound) | published |",
+                  "|---|---:|---:|---:|---:|---:|"]
         for row in report["pomdp"]:
             lines.append(f"| {row['task']} | {row['plan_s']:.2f} | {row['value']:.2f} | "
-                         f"{row['published']} |")
+                         f"{row['hsvi_s']:.2f} | {row['hsvi_lower']:.3f} – "
+                         f"{row['hsvi_upper']:.3f} | {row['published']} |")
     return "\n".join(lines) + "\n"

@@ -22,7 +22,9 @@ def test_the_quick_bench_writes_its_report(tmp_path, shared_cache, monkeypatch, 
     assert doc["step"]["ratio"] > 10                # compiled steps beat the interpreter
     rows = {r["boxes"]: r for r in doc["planning"]}
     assert set(rows) == {2, 3} and all(r["gap_pct"] == 0.0 for r in rows.values())
-    assert doc["pomdp"][0]["task"] == "Tiger"
+    tiger = doc["pomdp"][0]
+    assert tiger["task"] == "Tiger"
+    assert tiger["hsvi_lower"] <= 19.3715 <= tiger["hsvi_upper"]     # the optimum, bracketed
     assert tables.read_text() == printed and "| 3 | " in printed
 
 
