@@ -467,3 +467,15 @@ def plan_hsvi(model, time_limit: float | None = None, seed: int = 0, particles: 
     S0 = model.sample_initial(particles, seed)
     measure_reach(model, graph, S0, np.full(len(S0), 1.0 / len(S0)), seed)
     return graph, result
+
+
+def warm_up() -> None:
+    """Solve a two-state model, so that the solver's kernels are compiled (or loaded
+    from numba's cache) before a task's first plan needs them."""
+    from ipu.compiler.export import FlatModel
+    T_index = np.array([[a, s, s] for a in range(2) for s in range(2)], np.int64)
+    O = np.array([[[0.85, 0.15], [0.15, 0.85]], [[0.5, 0.5], [0.5, 0.5]]])
+    R = np.array([[-1.0, -1.0], [10.0, -100.0]])
+    flat = FlatModel(("left", "right"), ("listen", "open"), ("hear_left", "hear_right"), 0.9,
+                     np.array([0.5, 0.5]), T_index, np.ones(4), O, R)
+    solve_hsvi(flat, time_limit=10.0, target_gap=0.1)

@@ -82,11 +82,12 @@ def exact_signatures() -> dict:
 def compile_passes() -> None:
     """Compile every entry point now (or load it from numba's cache), so that the first
     plan of any task compiles only that task's kernels."""
-    from . import exact_search
+    from . import exact_search, hsvi
     for name, signature in _signatures().items():
         getattr(passes, name).compile(signature)
     for name, signature in exact_signatures().items():
         getattr(exact_search, name).compile(signature)
+    hsvi.warm_up()
 
 
 if __name__ == "__main__":
