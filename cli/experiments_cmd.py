@@ -61,12 +61,13 @@ def run_experiments(args) -> int:
     started = time.perf_counter()
     cache = Cache(out / "cache")
     try:
-        with _progress(args, plan) as done:
+        progress = _progress(args, plan)
+        with progress as done:
             results = _run(plan, cache, args, done)
     except SweepError as exc:
         return bad_input(*exc.args)
     wall = time.perf_counter() - started
-    _write(plan, results, args, out, wall, cache)
+    _write(plan, results, args, out, wall, cache, progress.cached)
     print(f"ipu experiments: {len(experiments)} experiment(s), "
           f"{sum(len(j) for _, j in plan)} jobs, {wall:.1f} s; wrote {out / 'README.md'}")
     return EXIT_OK
@@ -217,21 +218,31 @@ class _progress:
         return False
 
 
-def _write(plan, results, args, out: Path, wall: float, cache) -> None:
+def _overview_row(experiment, verdicts) -> str:
+    count = {h: sum(v.holds is h for v in verdicts) for h in (True, False, None)}
+    anchor = f"{experiment.id}: {experiment.spec.title}".lower()
+    anchor = "".join(c for c in anchor.replace(" ", "-") if c.isalnum() or c in "-_")
+    return (f"| [{experiment.id}](#{anchor}) | {experiment.spec.title} | {count[True]} | "
+            f"{count[False]} | {count[None]} |")
+
+
+def _write(plan, results, args, out: Path, wall: float, cache, cached: int) -> None:
     import platform
 
     from ipu.lab.report import draw, experiment_markdown, judge, summarize, write_json
-    sections, raw = [], {}
+    sections, raw, overview = [], {}, []
     for experiment, jobs in plan:
         if experiment.spec.needs:
             needs = " ".join(experiment.spec.needs.split())
             sections.append(f"## {experiment.id}: {experiment.spec.title}\n\nSkipped: needs "
                             f"{needs}.\n")
+            overview.append(f"| {experiment.id} | {experiment.spec.title} | skipped | | |")
             continue
         summaries = summarize(experiment, args.quick, results, jobs)
         verdicts = [judge(c, summaries) for c in experiment.spec.checks]
         plots = [draw(p, experiment, summaries, out) for p in experiment.spec.plots]
         sections.append(experiment_markdown(experiment, summaries, verdicts, plots))
+        overview.append(_overview_row(experiment, verdicts))
         raw[experiment.id] = {"title": experiment.spec.title, "claim": experiment.spec.claim,
                               "jobs": [{"label": j.label, "params": j.params,
                                         "solver": j.solver, "objective": j.objective,
@@ -248,10 +259,15 @@ def _write(plan, results, args, out: Path, wall: float, cache) -> None:
     job_s = sum(cache.seconds(j) for j in jobs)
     head = ["# Results of the thesis' experiments", "",
             f"Produced by `{command}` ({'reduced' if args.quick else 'full'} protocol) "
-            f"in {wall:.0f} s of wall time with {where} on {machine}; its {len(jobs)} jobs "
-            f"took {job_s:,.0f} s together where they ran (jobs read back from the cache "
-            "count the time they took when they ran). Every number is in `results.json`; "
-            "the experiment files are in `experiments/`.", ""]
+            f"in {wall:.0f} s of wall time with {where} on {machine}: {len(jobs) - cached} "
+            f"of its {len(jobs)} jobs ran, {cached} were read back from the cache of an "
+            f"earlier run; all {len(jobs)} took {job_s:,.0f} s together where and when "
+            "they ran. Every number is in `results.json`; the experiment files are in "
+            "`experiments/`.", "",
+            "Claims per experiment, as the tables below judge them (each experiment's "
+            "notes say why a claim differs):", "",
+            "| experiment | title | reproduced | differs | undecided |", "|---|---|---:|---:|---:|",
+            *overview, ""]
     from ipu.runtime.documents import atomic_write_bytes
     atomic_write_bytes(out / "README.md", ("\n".join(head) + "\n" + "\n".join(sections))
                        .encode("utf-8"))

@@ -17,6 +17,10 @@ history: true
 checks:
   - {metric: constraint_rate, at_least: 0.99, where: {fixed_boxes: [1]},
      says: "the constraints are met with 0-1 fixed boxes"}
+  - {metric: constraint_rate, at_most: 0.99, where: {fixed_boxes: [2, 3, 4, 5]},
+     says: "... and only then (not always with 2 or more)"}
+  - {metric: constraint_drops, objective: thesis, at_least: 1,
+     says: "the thesis' rule alternates (its constraint value falls between iterations)"}
 plots:
   - {file: e10_constraint.png, x: fixed_boxes, y: constraint_rate, series: solver,
      title: "E10: share of trials keeping the fixed levels"}
@@ -28,4 +32,11 @@ notes: >
   cpgi (constraint) is the fixed objective: the constraint first, reward breaking ties,
   one objective for a whole iteration. cpgi (thesis) is the thesis' alternating rule
   (`ipu plan --objective thesis`). With 0 fixed boxes there is nothing to keep (E1 with
-  6 boxes); the checker refuses a constraint that no action can change.
+  6 boxes); the checker refuses a constraint that no action can change. With 6 boxes,
+  4 and 5 fixed boxes are the same constraint on a finished tower (boxes 2-5 on levels
+  1-4 leave box 6 only level 5), hence the same plans. The alternation is not
+  reproduced: the constraint value of ipu's thesis rule (per node: the constraint value
+  where some choice has one, else reward) never fell from one iteration to the next in
+  any of its 50 policies; the per-iteration plots show both objectives settle. The
+  thesis does not give the details of its implementation that produced the
+  alternation.

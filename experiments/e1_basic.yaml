@@ -21,5 +21,7 @@ plots:
   - {file: e1_value.png, x: boxes, y: value, exact: true, title: "E1: value, PGI and the exact optimum"}
 notes: >
   Planning time here is on a 2-core machine with the compiled kernels; the thesis'
-  figure is its own implementation's. The exact optimum is the same model's, found by
+  figure is its own implementation's. ipu stops after 5 iterations in a row that gain
+  less than 1e-6 and counts them, so a count of k means the last gain came at about
+  k - 5 (at 6 boxes about 13, under the thesis' 15); at most 30 iterations run. The exact optimum is the same model's, found by
   the exact solver over the belief tree.

@@ -15,3 +15,8 @@ checks:
   - {metric: success, at_least: 1.0, says: every tower is built}
 plots:
   - {file: e3_actions.png, x: boxes, y: actions, title: "E3: actions per trial"}
+notes: >
+  Up to 5 boxes every policy takes exactly n - 1 actions; at 6 boxes some of the ten
+  policies try a placement that fails and retry it (6.24 actions on average, reward
+  below the n - 1 policy's): PGI's local search at N = M = 15 misses the optimum
+  there, the shortfall docs/planning.md measures on the basic problem.

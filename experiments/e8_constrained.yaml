@@ -27,4 +27,7 @@ plots:
 notes: >
   The limit is the task's horizon (max_actions = 2(n-1)) and the constraint is that the
   tower stands when the trial ends (tasks/prefs/finish_in_time.yaml); PGI plans for
-  reward and ignores it, constrained PGI keeps it first.
+  reward and ignores it, constrained PGI keeps it first. Here the two are the same in
+  every setting (actions, reward, iterations, constraints kept): the policy best for
+  reward already finishes within 2(n-1) actions whenever it can, so the constraint
+  changes no choice, neither the actions nor how fast the search settles.

@@ -23,7 +23,8 @@ SHOWN = {"actions": ("actions", 2), "success": ("success", 3), "reward": ("rewar
          "value": ("value", 2), "physics_success": ("pymunk success", 3),
          "physics_constraint_rate": ("pymunk constraints kept", 3),
          "surprises": ("surprises", 2), "replans": ("replans", 2),
-         "agreement": ("model = pymunk", 3), "placements": ("actions compared", 0)}
+         "agreement": ("model = pymunk", 3), "placements": ("actions compared", 0),
+         "constraint_drops": ("constraint value falls", 2)}
 
 
 def t975(df: int) -> float:
@@ -61,6 +62,7 @@ def summarize(experiment: Experiment, quick: bool, results: dict, jobs) -> list[
         rows = by_setting.get((experiment.base_params + setting.params, setting.solver,
                                setting.objective), [])
         s = Summary(setting, len(rows))
+        rows = [_with_drops(r) for r in rows]
         for metric in SHOWN:
             values = [r[_field(metric)] for r in rows if _field(metric) in r
                       and r[_field(metric)] is not None and not _nan(r[_field(metric)])]
@@ -79,6 +81,16 @@ def summarize(experiment: Experiment, quick: bool, results: dict, jobs) -> list[
             s.exact_note = found.get("refused", "")
         out.append(s)
     return out
+
+
+def _with_drops(result: dict) -> dict:
+    """A result with the iterations after which the constraint value fell (from its
+    per-iteration history, where it has one): the thesis' alternation shows there."""
+    history = result.get("history")
+    if not history:
+        return result
+    drops = sum(1 for a, b in zip(history, history[1:]) if b[2] < a[2] - 1e-9)
+    return result | {"constraint_drops": drops}
 
 
 def _field(metric: str) -> str:
@@ -186,6 +198,9 @@ def _grows(check: Check, summaries, label) -> tuple[list[str], int]:
 
 def _selected(check: Check, s: Summary) -> bool:
     if check.solver and s.setting.solver != check.solver:
+        return False
+    if check.objective and (s.setting.solver != "cpgi" or
+                            s.setting.objective != check.objective):
         return False
     return matches(s.setting.params, check.where)
 

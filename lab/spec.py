@@ -23,7 +23,7 @@ from ipu.dsl.source import Span
 SOLVERS = ("pgi", "cpgi", "random", "agreement")
 METRICS = ("actions", "success", "reward", "value", "iterations", "plan_s", "questions",
            "constraint_rate", "physics_success", "physics_constraint_rate", "surprises",
-           "replans", "agreement", "placements")
+           "replans", "agreement", "placements", "constraint_drops")
 # A case may name its own preference file under this key (not a task parameter).
 PREFS_KEY = "prefs"
 
@@ -58,6 +58,7 @@ class Check(BaseModel):
 
     metric: Literal[METRICS]
     solver: str | None = None
+    objective: Literal["constraint", "thesis"] | None = None    # cpgi's, to select by
     where: dict[str, list] = {}               # only the settings with these values
     at_most: float | None = None
     at_least: float | None = None
