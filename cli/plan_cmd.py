@@ -64,6 +64,9 @@ def add_plan(sub) -> None:
                    help="pgi/cpgi: start no iteration after S seconds and keep the best "
                    "graph so far; hsvi: start no trial after S seconds (default 120) "
                    "(the plan then depends on the machine's speed)")
+    p.add_argument("--trials", type=count(1, 100_000_000), default=None, metavar="N",
+                   help="hsvi: at most N trials, and no time limit unless --time-limit "
+                   "is given (the same N gives the same policy on any machine)")
     p.add_argument("--seed", type=seed, default=0, metavar="S",
                    help="random seed: the same task, settings and seed give the same "
                    "policy (default 0)")
@@ -229,21 +232,27 @@ def _solve_hsvi(args, model, settings, progress):
         raise BadPlanInput(f"hsvi needs a discount below 1, not {model.discount:g}",
                            "plan with --solver pgi")
 
+    trials = getattr(args, "trials", None)
+    limit = settings.time_limit
+    if limit is None:
+        limit = float("inf") if trials else DEFAULT_TIME_LIMIT
     try:
-        graph, result = plan_hsvi(model, settings.time_limit, settings.seed,
-                                  settings.particles, progress)
+        graph, result = plan_hsvi(model, limit, settings.seed, settings.particles, progress,
+                                  max_trials=trials or 100_000_000)
     except CheckError as exc:
         if not auto:
             raise BadPlanInput(f"hsvi needs the flat model: {exc.message}",
                                "plan with --solver pgi") from None
         args.solver, args.solver_reason = "pgi", f"the flat model is too big: {exc.message}"
         return solve(args, model, settings)          # (the progress shown is hsvi's)
-    limit = DEFAULT_TIME_LIMIT if settings.time_limit is None else settings.time_limit
-    notes = [f"HSVI bounds after {result.trials:,} trials, {result.seconds:.1f} s: "
+    notes = [f"HSVI bounds after {result.trials:,} trials: "
              f"{gap_text(result)}; the policy is worth the lower bound exactly "
              f"({graph.width:,} nodes)"]
     if result.timed_out:
         notes.append(f"stopped at the time limit ({limit:g} s) before the gap closed")
+    elif not result.converged:
+        notes.append(f"stopped after the {trials:,} trials --trials allows, before the gap "
+                     "closed")
     if model.task.constraints:
         notes.append(_ignored_constraints(model, "hsvi"))
     return graph, result.lower, None, result.trials, result.converged, notes, None

@@ -451,7 +451,7 @@ DEFAULT_TIME_LIMIT = 120.0            # seconds, when the caller gives none
 
 
 def plan_hsvi(model, time_limit: float | None = None, seed: int = 0, particles: int = 1000,
-              progress=None, max_states: int = MAX_STATES):
+              progress=None, max_states: int = MAX_STATES, max_trials: int = 1_000_000):
     """HSVI over the task's flat model: (graph in the model's own symbols, HSVIResult).
     Raises CheckError when the flat model has more than ``max_states`` states."""
     from ipu.compiler.export import enumerate_model
@@ -460,7 +460,7 @@ def plan_hsvi(model, time_limit: float | None = None, seed: int = 0, particles: 
     from .pgi import measure_reach
     flat = enumerate_model(model.task, max_states)
     result = solve_hsvi(flat, DEFAULT_TIME_LIMIT if time_limit is None else time_limit,
-                        progress=progress)
+                        max_trials=max_trials, progress=progress)
     plan = FlatPlan(result.graph, result.lower, result.trials, result.converged,
                     result.seconds, result.history, result.timed_out)
     graph = to_model_graph(plan, flat, model)

@@ -63,3 +63,17 @@ def test_ipu_run_follows_the_controller_to_the_end(tmp_path, capsys):
     assert main(["run", str(out), "--seed", "3", "--json"]) == 0
     trial = json.loads(capsys.readouterr().out)
     assert trial["success"] and trial["actions"] > 10 and trial["replans"] == 0
+
+
+def test_a_trial_budget_gives_the_same_policy_every_time(tmp_path, capsys):
+    """--trials instead of a time limit: the plan no longer depends on the machine."""
+    texts = []
+    for run in range(2):
+        out = tmp_path / f"p{run}.json"
+        assert main(["plan", "tasks/rock_sample.yaml", "--solver", "hsvi", "--trials", "40",
+                     "--quiet", "--json", "-o", str(out)]) == 0
+        summary = json.loads(capsys.readouterr().out)
+        texts.append(out.read_text())
+    assert summary["iterations"] == 40 and not summary["converged"]
+    assert any("the 40 trials --trials allows" in n for n in summary["notes"])
+    assert texts[0] == texts[1]
