@@ -68,7 +68,8 @@ def oracle_channel(oracle: ir.Oracle, task: ir.TaskIR) -> ir.Channel:
     if not isinstance(t, ir.Prop):        # a yes/no question about a condition
         return ir.Channel("answer", t.ty, t, (0, 1), t.span,
                           availability=oracle.availability)
-    doms = [o.domains[t.prop] for o in task.objects if o.type_name == t.type_name]
+    # no object of the type: the action has no groundings, and any domain will do
+    doms = [o.domains[t.prop] for o in task.objects if o.type_name == t.type_name] or [(0, 1)]
     lo, hi = min(d[0] for d in doms), max(d[1] for d in doms)
     return ir.Channel(f"answer {t.prop}", t.ty, t, tuple(range(lo, hi + 1)), t.span,
                       availability=oracle.availability)

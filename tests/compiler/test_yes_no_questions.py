@@ -90,3 +90,26 @@ def test_a_question_must_be_about_something_hidden(question, words):
     text = TASK.read_text().replace("oracle: ball.under == c.id", f"oracle: {question}")
     with pytest.raises(Exception, match=words):
         check_task(load_task_text(text, str(TASK)))
+
+
+def test_a_question_about_a_type_without_objects_is_checked_not_crashed():
+    """Found by the load fuzzer: `oracle: f.ripe` on a type with no objects took the
+    answer's domain from no objects at all (min of nothing)."""
+    text = """\
+ipu: 1
+task: no_fruit
+types:
+  fruit:
+    hidden:
+      ripe: {type: bool}
+    dynamic:
+      done: {type: bool, default: false}
+objects:
+actions:
+  "ask(f: fruit)":
+    oracle: f.ripe
+    reliability: 0.9
+goal: all(f.done for f in fruit)
+"""
+    task = check_task(load_task_text(text, "no_fruit.yaml"))
+    assert len(task.ground_actions) == 0
