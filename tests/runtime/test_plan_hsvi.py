@@ -77,3 +77,15 @@ def test_a_trial_budget_gives_the_same_policy_every_time(tmp_path, capsys):
     assert summary["iterations"] == 40 and not summary["converged"]
     assert any("the 40 trials --trials allows" in n for n in summary["notes"])
     assert texts[0] == texts[1]
+
+
+def test_the_4x3_maze_to_within_its_bounds(tmp_path, capsys):
+    """The classic 4x3.95 maze (tasks/maze_4x3.yaml): auto plans it with HSVI, the gap
+    closes below 0.001 (0.05% of the value), and the policy earns its value."""
+    summary, doc, out = planned(tmp_path, capsys, "tasks/maze_4x3.yaml", "--solver", "auto")
+    assert summary["solver"] == "hsvi" and summary["converged"]
+    assert summary["value"] == pytest.approx(1.906, abs=2e-3)
+    assert main(["simulate", str(out), "--episodes", "20000", "--seed", "1", "--json"]) == 0
+    stats = json.loads(capsys.readouterr().out)
+    assert abs(stats["mean_discounted_reward"] - summary["value"]) < \
+        1.5 * stats["ci95_discounted_reward"]
