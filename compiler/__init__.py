@@ -7,6 +7,8 @@
 """
 
 from .check import CheckOptions, check_task
+from .files import compile_file
 from .model import Model, ModelFault, compile_task
 
-__all__ = ["check_task", "CheckOptions", "compile_task", "Model", "ModelFault"]
+__all__ = ["check_task", "CheckOptions", "compile_file", "compile_task", "Model",
+           "ModelFault"]

@@ -29,15 +29,8 @@ __all__ = ["History", "actions", "describe", "histories", "initial_states", "loa
 def load(path: str, **params):
     """The compiled Model of a task file with parameters set (``boxes=4``), as
     `ipu check -p boxes=4` would check it; compiled once and cached like any task."""
-    from pathlib import Path
-
-    from ipu.compiler import check_task, compile_task
-    from ipu.compiler.check import CheckOptions
-    from ipu.dsl import load_task_file
-    overrides = {name: (str(v).lower() if isinstance(v, bool) else str(v), None)
-                 for name, v in params.items()}
-    task = check_task(load_task_file(path), CheckOptions(overrides=overrides))
-    return compile_task(task, Path(path).read_text(encoding="utf-8"))
+    from ipu.compiler import compile_file
+    return compile_file(path, params)
 
 
 @dataclass

@@ -35,13 +35,8 @@ def machine() -> str:
 
 
 def load(path: Path, params: dict, cache_dir=None):
-    from ipu.cli.commands import param_overrides
-    from ipu.compiler import check_task, compile_task
-    from ipu.compiler.check import CheckOptions
-    from ipu.dsl import load_task_file
-    overrides = param_overrides([f"{k}={v}" for k, v in params.items()], "<bench>")
-    task = check_task(load_task_file(path), CheckOptions(overrides=overrides))
-    return compile_task(task, path.read_text(encoding="utf-8"), cache_dir=cache_dir)
+    from ipu.compiler import compile_file
+    return compile_file(path, params, cache_dir=cache_dir)
 
 
 def timed(fn, runs: int) -> tuple[float, object]:

@@ -125,19 +125,12 @@ def _exact(model, started) -> dict:
 @functools.lru_cache(maxsize=8)
 def _model(task_path: str, prefs_path: str | None, params: tuple):
     """The compiled task of a setting, kept for the process's next jobs."""
-    from pathlib import Path
-
     from ipu.cli.commands import param_overrides
-    from ipu.compiler import check_task, compile_task
-    from ipu.compiler.check import CheckOptions
-    from ipu.dsl import load_prefs_file, load_task_file
-    prefs = load_prefs_file(prefs_path) if prefs_path else None
+    from ipu.compiler import compile_file
+
     from .spec import task_params
     overrides = param_overrides([f"{k}={v}" for k, v in task_params(params)], "<experiment>")
-    task = check_task(load_task_file(task_path), CheckOptions(overrides=overrides, prefs=prefs))
-    prefs_text = Path(prefs_path).read_text(encoding="utf-8") if prefs_path else None
-    model = compile_task(task, Path(task_path).read_text(encoding="utf-8"),
-                         prefs_text=prefs_text)
+    model = compile_file(task_path, prefs_path=prefs_path, overrides=overrides)
     _warm_up(model)
     return model
 
