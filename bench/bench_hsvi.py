@@ -26,13 +26,13 @@ MARKS = (10, 30, 60, 120)
 def one(name: str, time_limit: float, queue) -> None:
     from ipu.compiler.export import enumerate_model
     from ipu.runtime.flat_pgi import FlatPlan, to_model_graph
-    from ipu.runtime.hsvi import solve_hsvi
+    from ipu.runtime.hsvi import MAX_STATES, solve_hsvi
     from ipu.runtime.simulate import simulate_graph
     from ipu.testing import load
     path, params = TASKS[name]
     model = load(path, **params)
     started = time.perf_counter()
-    flat = enumerate_model(model.task, 100_000)
+    flat = enumerate_model(model.task, MAX_STATES)
     flat_s = time.perf_counter() - started
     seen = {}
 

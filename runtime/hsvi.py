@@ -30,9 +30,11 @@ import numpy as np
 from numba import njit
 
 from .graph import PolicyGraph
+from .pbvi import require_solvable
 
 MAX_STATES = 100_000
 MAX_DEPTH = 500
+DEFAULT_TIME_LIMIT = 120.0            # seconds, when the caller gives none
 
 
 @dataclass
@@ -58,12 +60,8 @@ class _Flat:
     """The flat model as numba-friendly arrays: T per action in CSR rows."""
 
     def __init__(self, flat):
+        require_solvable(flat, MAX_STATES, "HSVI")
         S, A, Z = flat.shape
-        if S > MAX_STATES:
-            raise ValueError(f"{S:,} states is too many for the HSVI solver "
-                             f"(limit {MAX_STATES:,})")
-        if not 0 < flat.discount < 1:
-            raise ValueError(f"HSVI needs a discount below 1, not {flat.discount}")
         a, s, t = np.asarray(flat.T_index, np.int64).T
         p = np.asarray(flat.T_prob, np.float64)
         order = np.lexsort((t, s, a))
@@ -446,8 +444,6 @@ def gap_text(result: HSVIResult) -> str:
     return (f"{result.lower:.4f} ≤ optimum ≤ {result.upper:.4f} (gap {result.gap:.4g}, "
             f"{100 * rel:.3g}%)")
 
-
-DEFAULT_TIME_LIMIT = 120.0            # seconds, when the caller gives none
 
 
 def plan_hsvi(model, time_limit: float | None = None, seed: int = 0, particles: int = 1000,

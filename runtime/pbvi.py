@@ -108,6 +108,17 @@ class _Sparse:
         return self.cols[lo:hi], self.vals[lo:hi]
 
 
+def require_solvable(flat, max_states: int, solver: str) -> None:
+    """ValueError unless a point-based solver can take the flat model: at most
+    ``max_states`` states, and a discount below 1 (else its values need not be finite)."""
+    S = flat.shape[0]
+    if S > max_states:
+        raise ValueError(f"{S:,} states is too many for this {solver} solver "
+                         f"(limit {max_states:,})")
+    if not 0 < flat.discount < 1:
+        raise ValueError(f"{solver} needs a discount below 1, not {flat.discount}")
+
+
 @dataclass(frozen=True)
 class _Model:
     """What the solver needs of a FlatModel: sparse T per action, dense O and R."""
@@ -120,12 +131,8 @@ class _Model:
 
     @classmethod
     def of(cls, flat, max_states: int = MAX_STATES) -> "_Model":
+        require_solvable(flat, max_states, "Perseus")
         S, A, _ = flat.shape
-        if S > max_states:
-            raise ValueError(f"{S:,} states is too many for this Perseus solver "
-                             f"(limit {max_states:,})")
-        if not 0 < flat.discount < 1:
-            raise ValueError(f"Perseus needs a discount below 1, not {flat.discount}")
         a, s, t = np.asarray(flat.T_index).T
         p = np.asarray(flat.T_prob, float)
         T = tuple(_Sparse(s[a == k], t[a == k], p[a == k], S) for k in range(A))

@@ -10,7 +10,7 @@ from ipu.runtime.flat_pgi import evaluate
 from ipu.runtime.hsvi import solve_hsvi
 from ipu.runtime.pbvi import _Model
 
-from .test_pbvi import _chain, grid_value_iteration
+from .test_pbvi import _chain, chain_start_value, grid_value_iteration
 
 
 @pytest.fixture(scope="module")
@@ -47,13 +47,10 @@ def test_the_bounds_only_tighten(tiger):
 
 def test_a_fully_observable_model_gets_the_mdp_value():
     flat = _chain()
-    V = np.zeros(3)
-    T = flat.transitions()
-    for _ in range(2000):
-        V = np.max(flat.R + flat.discount * T @ V, axis=0)
+    optimum = chain_start_value(flat)                         # 0.81 / 0.1 = 8.1
     result = solve_hsvi(flat, time_limit=30, target_gap=1e-6)
-    assert result.lower == pytest.approx(V[0], abs=1e-5)      # 0.81 / 0.1 = 8.1
-    assert result.upper == pytest.approx(V[0], abs=1e-5)
+    assert result.lower == pytest.approx(optimum, abs=1e-5)
+    assert result.upper == pytest.approx(optimum, abs=1e-5)
     assert result.graph.action[0, 0] == 1                     # right
 
 

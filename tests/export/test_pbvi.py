@@ -73,14 +73,19 @@ def _chain() -> FlatModel:
                      np.array([1.0, 0, 0]), idx, T[tuple(idx.T)], O, R)
 
 
-def test_fully_observable_model_gets_the_mdp_value():
-    flat = _chain()
-    V = np.zeros(3)
+def chain_start_value(flat) -> float:
+    """Value iteration on the states of a fully observable model: its start's value."""
+    V = np.zeros(flat.shape[0])
     T = flat.transitions()
     for _ in range(2000):
         V = np.max(flat.R + flat.discount * T @ V, axis=0)
+    return float(flat.start @ V)
+
+
+def test_fully_observable_model_gets_the_mdp_value():
+    flat = _chain()
     result = solve_perseus(flat, epsilon=1e-8)
-    assert result.value == pytest.approx(V[0], abs=1e-6)     # 0.81 / 0.1 = 8.1
+    assert result.value == pytest.approx(chain_start_value(flat), abs=1e-6)   # 8.1
     assert result.policy.action(flat.start) == 1
 
 
