@@ -27,8 +27,11 @@ class BadPlanInput(Exception):
 # where PGI's plan is 28% worse); each box has multiplied the beliefs by 4 to 5.
 AUTO_EXACT_BELIEFS = 3_000_000
 # --solver auto plans a stochastic task with HSVI when `ipu check` bounds its state space
-# by this many states (RockSample(7,8): 10^4.5, 14,336 flat states)
+# by this many states: 10^4.7 when the reference interpreter must enumerate them (about a
+# millisecond a state), 10^6 when the compiled kernels can, as they can when the effects
+# draw no random numbers (RockSample(11,11): 10^5.7, 270,336 flat states in 4 s)
 AUTO_HSVI_LOG10_STATES = 4.7
+AUTO_HSVI_COMPILED_LOG10_STATES = 6.0
 
 
 # ---------------------------------------------------------------- plan
@@ -267,8 +270,11 @@ def auto_solver(model) -> tuple[str, str]:
         n = len(model.task.constraints)
         return "cpgi", (f"the task has {n} constraint{'s' * (n != 1)}, which only the "
                         "constrained planner keeps")
+    from ipu.runtime.flat_build import effects_draw
     log10 = model.task.stats.get("state_space_log10", float("inf"))
-    if model.n_uniforms and 0 < model.discount < 1 and log10 <= AUTO_HSVI_LOG10_STATES:
+    limit = (AUTO_HSVI_LOG10_STATES if effects_draw(model.task)
+             else AUTO_HSVI_COMPILED_LOG10_STATES)
+    if model.n_uniforms and 0 < model.discount < 1 and log10 <= limit:
         return "hsvi", (f"the task's steps draw random numbers and it has at most about "
                         f"10^{log10:.1f} states: point-based search over its flat model, "
                         "with the optimum's upper bound")

@@ -384,12 +384,17 @@ def _variant_of(vs: list[dict], a: int, dist: dict) -> int:
 
 def _default_penalty(g: _Graph, task: ir.TaskIR) -> float:
     rewards = [r for r, _ in g.edges.values()] + [0.0]
-    lo, hi = min(rewards), max(rewards)
+    return illegal_penalty(min(rewards), max(rewards), task, len(g.states))
+
+
+def illegal_penalty(lo: float, hi: float, task: ir.TaskIR, n_states: int) -> float:
+    """The reward of an illegal action's self-loop when legal rewards span [lo, hi]
+    (0 included): low enough that it is never better than a legal action."""
     gamma = task.discount
     if gamma < 1:
         bound = (lo - gamma * hi) / (1 - gamma)
     else:
-        bound = (task.horizon or len(g.states)) * (lo - hi)
+        bound = (task.horizon or n_states) * (lo - hi)
     return float(math.floor(round(bound, 6)) - 1)
 
 

@@ -29,10 +29,13 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
+from .flat_build import SparseModel, from_flat, observable_classes, one_class
 from .graph import PolicyGraph
 from .pbvi import require_solvable
 
-MAX_STATES = 100_000
+MAX_STATES = 1_000_000                # what the solver takes
+EXPORT_STATES = 100_000               # what the interpreter enumerates (a task whose
+                                      # effects draw random numbers)
 MAX_DEPTH = 500
 DEFAULT_TIME_LIMIT = 120.0            # seconds, when the caller gives none
 
@@ -57,25 +60,19 @@ class HSVIResult:
 
 
 class _Flat:
-    """The flat model as numba-friendly arrays: T per action in CSR rows."""
+    """The model as numba-friendly arrays (a SparseModel) and its observable classes."""
 
-    def __init__(self, flat):
-        require_solvable(flat, MAX_STATES, "HSVI")
-        S, A, Z = flat.shape
-        a, s, t = np.asarray(flat.T_index, np.int64).T
-        p = np.asarray(flat.T_prob, np.float64)
-        order = np.lexsort((t, s, a))
-        a, s, t, p = a[order], s[order], t[order], p[order]
-        rows = a * S + s
-        self.ptr = np.searchsorted(rows, np.arange(A * S + 1)).astype(np.int64)
-        self.col, self.val = t.astype(np.int64), p
-        self.O = np.ascontiguousarray(flat.O, np.float64)           # [A, S, Z]
-        self.R = np.ascontiguousarray(flat.R, np.float64)           # [A, S]
-        self.gamma = float(flat.discount)
-        self.S, self.A, self.Z = S, A, Z
-        start = np.asarray(flat.start, np.float64)
-        self.start_idx = np.flatnonzero(start > 0).astype(np.int64)
-        self.start_p = start[self.start_idx] / start[self.start_idx].sum()
+    def __init__(self, model, hidden_slots=None):
+        sm = model if isinstance(model, SparseModel) else from_flat(model)
+        require_solvable(sm, MAX_STATES, "HSVI")
+        self.ptr, self.col, self.val = sm.ptr, sm.col, sm.val
+        self.O = np.ascontiguousarray(sm.obs)                    # [nnz, Z]
+        self.R = np.ascontiguousarray(sm.R)                      # [A, S]
+        self.gamma = sm.gamma
+        self.S, self.A, self.Z = sm.shape
+        self.start_idx, self.start_p = sm.start_idx, sm.start_p
+        self.classes = (one_class(*sm.shape) if hidden_slots is None
+                        else observable_classes(sm, hidden_slots))
 
 
 # ---------------------------------------------------------------- kernels
@@ -127,9 +124,10 @@ def _blind_values(ptr, col, val, R, gamma, S, A, tol):
 
 
 @njit(cache=True)
-def _after(ptr, col, val, S, b_idx, b_p, a, acc, slot, touched):
-    """The state distribution after action a from belief b, sparse: (states, mass).
-    ``acc``, ``slot`` are scratch arrays of size S (slot must be all -1 on entry)."""
+def _after(ptr, col, val, O, S, Z, b_idx, b_p, a, acc, slot, touched):
+    """The joint distribution of (next state, observation) after action a from belief
+    b, sparse: (states, mass[state, symbol]). ``acc`` [S, Z], ``slot``, ``touched`` [S]
+    are scratch (slot all -1 on entry and on return)."""
     n = 0
     for i in range(b_idx.shape[0]):
         r = a * S + b_idx[i]
@@ -140,7 +138,9 @@ def _after(ptr, col, val, S, b_idx, b_p, a, acc, slot, touched):
                 touched[n] = t
                 acc[n] = 0.0
                 n += 1
-            acc[slot[t]] += b_p[i] * val[j]
+            q = b_p[i] * val[j]
+            for o in range(Z):
+                acc[slot[t], o] += q * O[j, o]
     idx = touched[:n].copy()
     mass = acc[:n].copy()
     for i in range(n):
@@ -149,17 +149,21 @@ def _after(ptr, col, val, S, b_idx, b_p, a, acc, slot, touched):
 
 
 @njit(cache=True)
-def _lower_at(alphas, K, idx, w):
-    """max_k alpha_k . w over the first K vectors (w need not be normalised).
-    ``alphas`` is [S, capacity]: a state's values of every vector are contiguous."""
-    values = np.zeros(K)
-    for i in range(idx.shape[0]):
-        row = alphas[idx[i]]
-        wi = w[i]
-        for k in range(K):
-            values[k] += row[k] * wi
-    arg = np.argmax(values)
-    return values[arg], arg
+def _lower_at(pool, vec_off, vec_link, first, local, idx, w):
+    """max_k alpha_k . w over the vectors of one class (``first``: its latest vector,
+    ``vec_link``: the one before each); w need not be normalised. A vector of the class
+    holds its states' values contiguously from ``vec_off[k]``, in ``local`` order."""
+    best, arg = -np.inf, -1
+    k = first
+    while k >= 0:
+        off = vec_off[k]
+        v = 0.0
+        for i in range(idx.shape[0]):
+            v += pool[off + local[idx[i]]] * w[i]
+        if v > best:
+            best, arg = v, k
+        k = vec_link[k]
+    return best, arg
 
 
 @njit(cache=True)
@@ -195,10 +199,30 @@ def _upper_at(corner, pt_ptr, pt_idx, pt_p, pt_gain, head, link, idx, p, dense):
 
 
 @njit(cache=True)
-def _expand(ptr, col, val, O, R, gamma, S, A, Z, b_idx, b_p, alphas, K, corner, pt_ptr,
-            pt_idx, pt_p, pt_gain, head, link, acc, slot, touched, dense, with_lower):
-    """Per action the backed-up lower and upper bounds at b; per (action, observation)
-    its probability, the best vector for the successor, and the successor's bounds."""
+def _observed(idx, mass, o):
+    """The next states seen with symbol o and their (unnormalised) weights."""
+    n = 0
+    for i in range(idx.shape[0]):
+        if mass[i, o] > 0:
+            n += 1
+    out_idx = np.empty(n, np.int64)
+    out_w = np.empty(n)
+    n = 0
+    for i in range(idx.shape[0]):
+        if mass[i, o] > 0:
+            out_idx[n] = idx[i]
+            out_w[n] = mass[i, o]
+            n += 1
+    return out_idx, out_w
+
+
+@njit(cache=True)
+def _expand(ptr, col, val, O, R, gamma, S, A, Z, b_idx, b_p, c, after_cls, pool, vec_off,
+            vec_link, cls_head, local, corner, pt_ptr, pt_idx, pt_p, pt_gain, head, link,
+            acc, slot, touched, dense, with_lower):
+    """Per action the backed-up lower and upper bounds at b (in class c); per (action,
+    observation) its probability, the best vector for the successor, and the
+    successor's bounds."""
     q_low = np.zeros(A)
     q_up = np.zeros(A)
     prob = np.zeros((A, Z))
@@ -211,75 +235,91 @@ def _expand(ptr, col, val, O, R, gamma, S, A, Z, b_idx, b_p, alphas, K, corner, 
             r += b_p[i] * R[a, b_idx[i]]
         q_low[a] = r
         q_up[a] = r
-        idx, mass = _after(ptr, col, val, S, b_idx, b_p, a, acc, slot, touched)
-        w = np.empty(idx.shape[0])
+        idx, mass = _after(ptr, col, val, O, S, Z, b_idx, b_p, a, acc, slot, touched)
         for o in range(Z):
+            nxt = after_cls[c, a, o]
+            if nxt >= 0:
+                arg[a, o] = cls_head[nxt]       # any vector of the class, if o is unseen
             po = 0.0
             for i in range(idx.shape[0]):
-                w[i] = mass[i] * O[a, idx[i], o]
-                po += w[i]
+                po += mass[i, o]
             prob[a, o] = po
             if po <= 1e-15:
                 continue
+            o_idx, w = _observed(idx, mass, o)
             if with_lower:
-                v, k = _lower_at(alphas, K, idx, w)
+                v, k = _lower_at(pool, vec_off, vec_link, cls_head[nxt], local, o_idx, w)
                 arg[a, o] = k
                 low[a, o] = v / po
                 q_low[a] += gamma * v
-            keep = w > 0
-            u = _upper_at(corner, pt_ptr, pt_idx, pt_p, pt_gain, head, link, idx[keep],
-                          w[keep] / po, dense)
+            u = _upper_at(corner, pt_ptr, pt_idx, pt_p, pt_gain, head, link, o_idx,
+                          w / po, dense)
             up[a, o] = u
             q_up[a] += gamma * po * u
     return q_low, q_up, prob, arg, low, up
 
 
 @njit(cache=True)
-def _successor(ptr, col, val, O, S, b_idx, b_p, a, o, acc, slot, touched):
-    idx, mass = _after(ptr, col, val, S, b_idx, b_p, a, acc, slot, touched)
-    w = np.empty(idx.shape[0])
-    for i in range(idx.shape[0]):
-        w[i] = mass[i] * O[a, idx[i], o]
-    keep = w > 0
-    w = w[keep]
-    return idx[keep], w / w.sum()
+def _successor(ptr, col, val, O, S, Z, b_idx, b_p, a, o, acc, slot, touched):
+    idx, mass = _after(ptr, col, val, O, S, Z, b_idx, b_p, a, acc, slot, touched)
+    o_idx, w = _observed(idx, mass, o)
+    return o_idx, w / w.sum()
 
 
 @njit(cache=True)
-def _new_alpha(ptr, col, val, O, R, gamma, S, Z, a, arg_a, alphas, k_new):
-    """alphas[s, k_new] = R[a, s] + gamma * sum_s' T(s, a, s') sum_o O(a, s', o)
-    alpha_{arg[o]}(s')."""
-    for s in range(S):
+def _new_alpha(ptr, col, val, O, R, gamma, S, Z, a, arg_a, members, lo, hi, local, pool,
+               vec_off, off):
+    """pool[off + i] for the i-th state s of the class (members[lo:hi]):
+    R[a, s] + gamma * sum_s' T(s, a, s') sum_o O(o | s, a, s') alpha_{arg[o]}(s')."""
+    for m in range(lo, hi):
+        s = members[m]
         v = R[a, s]
         r = a * S + s
         for j in range(ptr[r], ptr[r + 1]):
             t = col[j]
             f = 0.0
             for o in range(Z):
-                f += O[a, t, o] * alphas[t, arg_a[o]]
+                q = O[j, o]
+                if q > 0:
+                    f += q * pool[vec_off[arg_a[o]] + local[t]]
             v += gamma * val[j] * f
-        alphas[s, k_new] = v
+        pool[off + m - lo] = v
 
 
 # ---------------------------------------------------------------- the solver
 
 
 class _Bounds:
-    """The growing lower bound (vectors and their plans) and upper bound (points)."""
+    """The growing lower bound (vectors per class and their plans) and upper bound
+    (points)."""
 
     def __init__(self, m: _Flat, blind: np.ndarray, corner: np.ndarray):
         self.m = m
         A, S, Z = m.A, m.S, m.Z
-        capacity = max(64, 4 * A)
-        self.alphas = np.zeros((S, capacity))              # [state, vector]
-        self.alphas[:, :A] = blind.T
-        self.K = A
+        cl = m.classes
+        C = cl.count
+        # the blind plans, one vector per (class, action): vector c * A + a
+        capacity = max(64, 2 * C * A)
+        self.pool = np.zeros(max(2 * S * A, 1 << 16))
+        self.used = 0
+        self.vec_off = np.zeros(capacity, np.int64)
+        self.vec_link = -np.ones(capacity, np.int64)
+        self.vec_cls = np.zeros(capacity, np.int64)
+        self.cls_head = -np.ones(C, np.int64)
         self.plan_action = np.zeros(capacity, np.int64)
-        self.plan_action[:A] = np.arange(A)
         self.plan_next = np.zeros((capacity, Z), np.int64)
-        self.plan_next[:A] = np.arange(A)[:, None]
         self.plan_value = np.zeros(capacity)              # at the belief it was made for
-        self.plan_value[:A] = blind[:, m.start_idx] @ m.start_p
+        self.K = 0
+        for c in range(C):
+            states = cl.members[cl.ptr[c]:cl.ptr[c + 1]]
+            for a in range(A):
+                self._store(c, a, blind[a, states], float(blind[a, states].mean()))
+        for c in range(C):
+            for a in range(A):
+                after = cl.after[c, a]
+                self.plan_next[c * A + a] = np.where(after >= 0, after * A + a, c * A + a)
+        start_cls = cl.of[m.start_idx[0]]
+        self.plan_value[start_cls * A:(start_cls + 1) * A] = blind[:, m.start_idx] @ m.start_p
         self.corner = corner
         # points: arrays with room to grow (the first P, and pt_ptr[P] entries, in use)
         self.pt_ptr = np.zeros(1025, np.int64)
@@ -289,20 +329,31 @@ class _Bounds:
         self.head = -np.ones(S, np.int64)
         self.link = np.zeros(1024, np.int64)
         self.P = 0
-        self.acc = np.zeros(S)
+        self.acc = np.zeros((S, Z))
         self.slot = -np.ones(S, np.int64)
         self.touched = np.zeros(S, np.int64)
         self.dense = np.zeros(S)
         self.backups = 0
 
+    def class_of(self, b) -> int:
+        return int(self.m.classes.of[b[0][0]])
+
     def expand(self, b, with_lower=True):
-        m, f = self, self.m
+        m, f, cl = self, self.m, self.m.classes
         return _expand(f.ptr, f.col, f.val, f.O, f.R, f.gamma, f.S, f.A, f.Z, b[0], b[1],
-                       m.alphas, m.K, m.corner, m.pt_ptr, m.pt_idx, m.pt_p, m.pt_gain,
-                       m.head, m.link, m.acc, m.slot, m.touched, m.dense, with_lower)
+                       self.class_of(b), cl.after, m.pool, m.vec_off, m.vec_link,
+                       m.cls_head, cl.local, m.corner, m.pt_ptr, m.pt_idx, m.pt_p,
+                       m.pt_gain, m.head, m.link, m.acc, m.slot, m.touched, m.dense,
+                       with_lower)
+
+    def best(self, b) -> tuple[float, int]:
+        """The lower bound at b and the vector that gives it."""
+        c = self.class_of(b)
+        return _lower_at(self.pool, self.vec_off, self.vec_link, self.cls_head[c],
+                         self.m.classes.local, b[0], b[1])
 
     def lower(self, b) -> float:
-        return _lower_at(self.alphas, self.K, b[0], b[1])[0]
+        return self.best(b)[0]
 
     def upper(self, b) -> float:
         return _upper_at(self.corner, self.pt_ptr, self.pt_idx, self.pt_p, self.pt_gain,
@@ -310,7 +361,7 @@ class _Bounds:
 
     def successor(self, b, a: int, o: int):
         f = self.m
-        return _successor(f.ptr, f.col, f.val, f.O, f.S, b[0], b[1], a, o, self.acc,
+        return _successor(f.ptr, f.col, f.val, f.O, f.S, f.Z, b[0], b[1], a, o, self.acc,
                           self.slot, self.touched)
 
     def update(self, b) -> tuple[float, float]:
@@ -320,28 +371,47 @@ class _Bounds:
         a = int(np.argmax(q_low))
         low, up = self.lower(b), self.upper(b)
         if q_low[a] > low + 1e-12:
-            self._add_vector(a, arg[a], float(q_low[a]))
+            self._add_vector(self.class_of(b), a, arg[a], float(q_low[a]))
             low = q_low[a]
         if q_up.max() < up - 1e-12:
             self._add_point(b, float(q_up.max()))
             up = float(q_up.max())
         return low, up
 
-    def _add_vector(self, a: int, successors, value: float) -> None:
-        if self.K == self.alphas.shape[1]:
-            grow = self.alphas.shape[1]
-            self.alphas = np.concatenate([self.alphas, np.zeros_like(self.alphas)], axis=1)
-            self.plan_action = np.concatenate([self.plan_action, np.zeros(grow, np.int64)])
-            self.plan_next = np.concatenate([self.plan_next,
-                                             np.zeros((grow, self.m.Z), np.int64)])
-            self.plan_value = np.concatenate([self.plan_value, np.zeros(grow)])
-        f = self.m
-        _new_alpha(f.ptr, f.col, f.val, f.O, f.R, f.gamma, f.S, f.Z, a,
-                   np.ascontiguousarray(successors), self.alphas, self.K)
-        self.plan_action[self.K] = a
-        self.plan_next[self.K] = successors
-        self.plan_value[self.K] = value
+    def _room(self, size: int) -> int:
+        """The offset of ``size`` free entries of the pool (and a free vector slot)."""
+        while self.used + size > len(self.pool):
+            self.pool = _grown(self.pool)
+        if self.K == len(self.vec_off):
+            for name in ("vec_off", "vec_link", "vec_cls", "plan_action", "plan_next",
+                         "plan_value"):
+                setattr(self, name, _grown(getattr(self, name)))
+        off = self.used
+        self.used += size
+        return off
+
+    def _store(self, c: int, a: int, values, value: float) -> int:
+        off = self._room(len(values))
+        self.pool[off:off + len(values)] = values
+        return self._link(c, a, off, value)
+
+    def _link(self, c: int, a: int, off: int, value: float) -> int:
+        k = self.K
+        self.vec_off[k], self.vec_cls[k] = off, c
+        self.vec_link[k], self.cls_head[c] = self.cls_head[c], k
+        self.plan_action[k], self.plan_value[k] = a, value
         self.K += 1
+        return k
+
+    def _add_vector(self, c: int, a: int, successors, value: float) -> None:
+        f, cl = self.m, self.m.classes
+        lo, hi = int(cl.ptr[c]), int(cl.ptr[c + 1])
+        off = self._room(hi - lo)
+        _new_alpha(f.ptr, f.col, f.val, f.O, f.R, f.gamma, f.S, f.Z, a,
+                   np.ascontiguousarray(successors), cl.members, lo, hi, cl.local,
+                   self.pool, self.vec_off, off)
+        k = self._link(c, a, off, value)
+        self.plan_next[k] = successors
 
     def _add_point(self, b, value: float) -> None:
         idx, p = b
@@ -363,18 +433,20 @@ class _Bounds:
 
 
 def _grown(array: np.ndarray) -> np.ndarray:
-    """The array with twice the room, its contents kept."""
-    out = np.zeros(2 * len(array), array.dtype)
+    """The array with twice the room (along its first axis), its contents kept."""
+    out = np.zeros((2 * len(array),) + array.shape[1:], array.dtype)
     out[:len(array)] = array
     return out
 
 
 def solve_hsvi(flat, time_limit: float = 60.0, target_gap: float = 1e-3,
-               max_trials: int = 1_000_000, progress=None) -> HSVIResult:
+               max_trials: int = 1_000_000, progress=None, hidden_slots=None) -> HSVIResult:
     """Trials from the start belief until the gap there is below ``target_gap`` or the
-    time limit has passed (checked between trials)."""
+    time limit has passed (checked between trials). ``flat``: a FlatModel or a
+    SparseModel; with the task's ``hidden_slots`` the lower bound keeps its vectors per
+    observable class (flat_build.observable_classes) when the task allows it."""
     started = time.perf_counter()
-    m = _Flat(flat)
+    m = _Flat(flat, hidden_slots)
     tol = 1e-6 * (1 - m.gamma)
     corner = _mdp_values(m.ptr, m.col, m.val, m.R, m.gamma, m.S, m.A, tol)
     blind = _blind_values(m.ptr, m.col, m.val, m.R, m.gamma, m.S, m.A, tol)
@@ -425,7 +497,7 @@ def _trial(bounds: _Bounds, root, epsilon: float, gamma: float) -> None:
 def _plan_graph(bounds: _Bounds, root, value: float) -> PolicyGraph:
     """The plans reachable from the best vector at the start belief, as one periodic
     layer (node 0 the start): a finite-state controller worth ``value``."""
-    first = _lower_at(bounds.alphas, bounds.K, root[0], root[1])[1]
+    first = bounds.best(root)[1]
     order, seen = [first], {first: 0}
     for k in order:
         for n in bounds.plan_next[k]:
@@ -450,19 +522,31 @@ def plan_hsvi(model, time_limit: float | None = None, seed: int = 0, particles: 
               progress=None, max_states: int = MAX_STATES, max_trials: int = 1_000_000):
     """HSVI over the task's flat model: (graph in the model's own symbols, HSVIResult).
     Raises CheckError when the flat model has more than ``max_states`` states."""
-    from ipu.compiler.export import enumerate_model
-
     from .flat_pgi import FlatPlan, to_model_graph
     from .pgi import measure_reach
-    flat = enumerate_model(model.task, max_states)
-    result = solve_hsvi(flat, DEFAULT_TIME_LIMIT if time_limit is None else time_limit,
-                        max_trials=max_trials, progress=progress)
+    sparse = flat_model_of(model, max_states)
+    result = solve_hsvi(sparse, DEFAULT_TIME_LIMIT if time_limit is None else time_limit,
+                        max_trials=max_trials, progress=progress,
+                        hidden_slots=model.hidden_slots)
     plan = FlatPlan(result.graph, result.lower, result.trials, result.converged,
                     result.seconds, result.history, result.timed_out)
-    graph = to_model_graph(plan, flat, model)
+    graph = to_model_graph(plan, None, model)
     S0 = model.sample_initial(particles, seed)
     measure_reach(model, graph, S0, np.full(len(S0), 1.0 / len(S0)), seed)
     return graph, result
+
+
+def flat_model_of(model, max_states: int = MAX_STATES) -> SparseModel:
+    """The task's flat model: enumerated by its compiled kernels when its effects draw
+    no random numbers (seconds for 10^5 states), else by the reference interpreter
+    (`ipu export`'s enumeration, up to EXPORT_STATES states)."""
+    from ipu.compiler.export import enumerate_model
+
+    from . import flat_build
+    from .planner import is_compiled
+    if is_compiled(model) and not flat_build.effects_draw(model.task):
+        return flat_build.build(model, max_states)
+    return from_flat(enumerate_model(model.task, min(max_states, EXPORT_STATES)))
 
 
 def warm_up() -> None:

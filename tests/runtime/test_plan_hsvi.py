@@ -40,6 +40,7 @@ def test_a_time_limit_stops_the_trials(tmp_path, capsys):
 
 def test_auto_leaves_big_stochastic_tasks_to_pgi(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(plan_cmd, "AUTO_HSVI_LOG10_STATES", 0.1)
+    monkeypatch.setattr(plan_cmd, "AUTO_HSVI_COMPILED_LOG10_STATES", 0.1)
     summary, _, _ = planned(tmp_path, capsys, "tasks/tiger.yaml", "--solver", "auto",
                             "--iterations", "2")
     assert summary["solver"] == "pgi"
