@@ -1,9 +1,11 @@
 """HSVI (`ipu plan --solver hsvi`) on Tiger and RockSample: both bounds over time.
 
-    .venv/bin/python bench/bench_hsvi.py [--tasks tiger rs44 rs78] [--time-limit 120]
+    .venv/bin/python bench/bench_hsvi.py [--tasks tiger rs44 rs78 rs1111] [--time-limit 120]
 
 Each task runs in a process of its own (so that its peak memory is its own): the flat
-model is enumerated (timed), then HSVI runs until the gap closes to 1e-3 or the time
+model is enumerated (timed; by the compiled kernels when the task's effects draw no
+random numbers, as `ipu plan --solver hsvi` does), then HSVI runs, its vectors kept per
+observable class, until the gap closes to 1e-3 or the time
 limit passes; the lower and upper bounds at the start belief are read after 10, 30, 60
 and 120 s of search, and the final controller is simulated in the task's own model
 (4,000 episodes) to check that it earns its lower bound. Prints a markdown table.
@@ -19,20 +21,20 @@ import resource
 import time
 
 TASKS = {"tiger": ("tasks/tiger.yaml", {}), "rs44": ("tasks/rock_sample.yaml", {"n": 4, "k": 4}),
-         "rs78": ("tasks/rock_sample.yaml", {"n": 7, "k": 8})}
+         "rs78": ("tasks/rock_sample.yaml", {"n": 7, "k": 8}),
+         "rs1111": ("tasks/rock_sample.yaml", {"n": 11, "k": 11})}
 MARKS = (10, 30, 60, 120)
 
 
 def one(name: str, time_limit: float, queue) -> None:
-    from ipu.compiler.export import enumerate_model
     from ipu.runtime.flat_pgi import FlatPlan, to_model_graph
-    from ipu.runtime.hsvi import MAX_STATES, solve_hsvi
+    from ipu.runtime.hsvi import flat_model_of, solve_hsvi
     from ipu.runtime.simulate import simulate_graph
     from ipu.testing import load
     path, params = TASKS[name]
     model = load(path, **params)
     started = time.perf_counter()
-    flat = enumerate_model(model.task, MAX_STATES)
+    flat = flat_model_of(model)
     flat_s = time.perf_counter() - started
     seen = {}
 
@@ -40,11 +42,11 @@ def one(name: str, time_limit: float, queue) -> None:
         for mark in MARKS:
             if elapsed >= mark and mark not in seen:
                 seen[mark] = (low, up)
-    result = solve_hsvi(flat, time_limit, progress=progress)
+    result = solve_hsvi(flat, time_limit, progress=progress, hidden_slots=model.hidden_slots)
     plan = FlatPlan(result.graph, result.lower, result.trials, result.converged,
                     result.seconds, result.history)
-    stats = simulate_graph(model, to_model_graph(plan, flat, model), 4000, 0)
-    queue.put({"task": name, "states": flat.shape[0], "flat_s": flat_s,
+    stats = simulate_graph(model, to_model_graph(plan, None, model), 4000, 0)
+    queue.put({"task": name, "states": flat.S, "flat_s": flat_s,
                "marks": {m: seen.get(m) for m in MARKS}, "lower": result.lower,
                "upper": result.upper, "seconds": result.seconds, "trials": result.trials,
                "vectors": result.vectors, "points": result.points,

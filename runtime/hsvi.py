@@ -15,9 +15,15 @@ A trial walks down from the start belief, taking the action the upper bound like
 and the observation whose successor has the largest weighted excess gap, until the gap
 there is below ``epsilon * gamma^-depth``; on the way back every belief on the path gets
 a backup of both bounds. The gap at the start belief is a certificate: the optimum lies
-between the two numbers. Beliefs are sparse (the states they allow), so a task's
-states may number tens of thousands when its beliefs stay narrow (RockSample: the
-robot's cell is always known).
+between the two numbers.
+
+Beliefs are sparse (the states they allow), so a task's states may number hundreds of
+thousands when its beliefs stay narrow. Where what the robot sees of the state (its
+visible slots) is known after every step, as RockSample's cell is, every belief lies
+in one observable class, and a vector needs values for that class's states only: the
+lower bound keeps its vectors per class (the mixed observability of Ong et al.,
+"Planning under uncertainty for robotic tasks with mixed observability", 2010), a
+vector of RockSample(11,11) 2,048 values rather than 270,336.
 """
 
 from __future__ import annotations

@@ -79,14 +79,22 @@ def exact_signatures() -> dict:
     }
 
 
+def flat_build_signature() -> tuple:
+    """The argument types of runtime/flat_build.py's compiled search."""
+    from numba import types
+    i64, vec = types.int64, types.int64[::1]
+    return (vec, types.int32[:, ::1], i64, vec, vec, i64, i64, i64, types.boolean, i64, i64)
+
+
 def compile_passes() -> None:
     """Compile every entry point now (or load it from numba's cache), so that the first
     plan of any task compiles only that task's kernels."""
-    from . import exact_search, hsvi
+    from . import exact_search, flat_build, hsvi
     for name, signature in _signatures().items():
         getattr(passes, name).compile(signature)
     for name, signature in exact_signatures().items():
         getattr(exact_search, name).compile(signature)
+    flat_build._explore.compile(flat_build_signature())
     hsvi.warm_up()
 
 

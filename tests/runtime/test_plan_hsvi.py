@@ -90,3 +90,25 @@ def test_the_4x3_maze_to_within_its_bounds(tmp_path, capsys):
     stats = json.loads(capsys.readouterr().out)
     assert abs(stats["mean_discounted_reward"] - summary["value"]) < \
         1.5 * stats["ci95_discounted_reward"]
+
+
+def test_auto_takes_hsvi_for_rock_sample_11_11():
+    """270,336 flat states: beyond the interpreter's enumeration, but the effects draw
+    no random numbers, so the compiled kernels build the flat model."""
+    from ipu.testing import load
+    solver, why = plan_cmd.auto_solver(load("tasks/rock_sample.yaml", n=11, k=11))
+    assert solver == "hsvi" and "10^5.7" in why
+
+
+@pytest.mark.slow
+def test_rock_sample_11_11_passes_20_5(tmp_path, capsys):
+    """The standard benchmark's target, with a trial budget instead of a time limit (the
+    same on any machine; 150 trials take about 40 s here): the controller earns its
+    lower bound in the task's own model."""
+    summary, _, out = planned(tmp_path, capsys, "tasks/rock_sample.yaml", "-p", "n=11", "-p",
+                              "k=11", "--solver", "hsvi", "--trials", "150")
+    assert summary["value"] >= 20.5
+    assert main(["simulate", str(out), "--episodes", "2000", "--seed", "1", "--json"]) == 0
+    stats = json.loads(capsys.readouterr().out)
+    assert abs(stats["mean_discounted_reward"] - summary["value"]) < \
+        1.5 * stats["ci95_discounted_reward"]
