@@ -9,7 +9,7 @@ Both sides play the same model. Tiger: listening right with 0.85, +10 / -100, th
 tiger placed again after a door opens, discount 0.95. RockSample(4,4): the standard
 layout, a sensor with half-efficiency distance 20, and RockSample.jl's and pomdp_py's
 convention that a move off the grid or a sample where there is no rock costs nothing
-(ipu: `-p illegal_penalty=0`). An episode ends when the rover leaves or after --steps
+(ipu: `-p illegal_penalty=0 -p half_efficiency=20`). An episode ends when the rover leaves or after --steps
 actions; its value is the discounted sum of its rewards.
 
 ipu plans offline once (PGI with exact evaluation over the flat model, which both tasks
@@ -150,7 +150,7 @@ def main() -> None:
                      **pomcp_episodes(make_tiger(1000), args, 3, 50)})
     if "rs44" in args.only:
         rows.append(ipu_row("RockSample(4,4)", "tasks/rock_sample.yaml",
-                            {"illegal_penalty": "0"},
+                            {"illegal_penalty": "0", "half_efficiency": "20"},
                             PGISettings(length=20, width=15, iterations=50), args))
         rows.append({"problem": "RockSample(4,4)", "solver": "pomdp_py POMCP (online)",
                      "settings": f"{args.sims} sims, depth 30, c = 5",

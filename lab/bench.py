@@ -138,7 +138,7 @@ POMDPS = {
               dict(length=10, width=10, iterations=40), "19.4 (SARSOP/HSVI)"),
     "rs44": ("RockSample(4,4)", ROOT / "tasks" / "rock_sample.yaml", {},
              dict(length=20, width=15, iterations=50),
-             "18.0 (published, another sensor; this file's optimum 19.01)"),
+             "18.0 (SARSOP/HSVI)"),
 }
 QUICK_POMDP = dict(length=4, width=4, iterations=5)
 

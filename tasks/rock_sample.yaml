@@ -6,7 +6,8 @@
 #   ipu check tasks/rock_sample.yaml -p illegal_penalty=0     RockSample.jl convention
 #
 # Approximate published values (discount 0.95): RS(4,4) 18.0, RS(5,5) 19.2, RS(5,7) 24.7,
-# RS(7,8) 21.3, RS(11,11) 21.5. Say which illegal_penalty a reported number used.
+# RS(7,8) 21.3, RS(11,11) 21.5. Say which illegal_penalty a reported number used. The
+# sensor is the standard instance's for each layout (half_efficiency below).
 
 ipu: 1
 task: rock_sample
@@ -41,10 +42,12 @@ params:
   exit_reward: {type: float, default: 10.0, doc: Reward for leaving the grid to the east.}
   half_efficiency:
     type: float
-    default: 20.0
+    default: 0.0
     doc: >
       Sensor half-efficiency distance d0: a check at distance d is right with
-      probability (1 + 2^(-d/d0)) / 2, from 1 at the rock down to 1/2 far away.
+      probability (1 + 2^(-d/d0)) / 2, from 1 at the rock down to 1/2 far away. 0 (the
+      default) takes the standard instance's: ln 2 for RockSample(4,4) (the original
+      generator's efficiency e^(-d)), 20 for the larger layouts.
   discount: {type: float, default: 0.95, doc: Discount per action.}
 
 requires:
@@ -53,6 +56,8 @@ requires:
       or n == 11 and k == 11
     message: >-
       (n, k) must be a standard layout: (4, 4), (5, 5), (5, 7), (7, 8) or (11, 11)
+  - check: half_efficiency >= 0
+    message: half_efficiency is a distance (0 for the standard instance's)
 
 enums:
   dir: [north, east, south, west]
@@ -71,7 +76,9 @@ derived:
   "at(r: rock)": r.x == rover.x and r.y == rover.y
   on_rock: any(at(r) for r in rock)
   "distance(r: rock)": sqrt((r.x - rover.x) ** 2 + (r.y - rover.y) ** 2)
-  "sensor_accuracy(r: rock)": (1 + 2 ** (-distance(r) / half_efficiency)) / 2
+  # The half-efficiency distance of the standard instances: 2^(-d / ln 2) = e^(-d).
+  sensor_d0: "half_efficiency if half_efficiency > 0 else log(2) if n == 4 else 20.0"
+  "sensor_accuracy(r: rock)": (1 + 2 ** (-distance(r) / sensor_d0)) / 2
 
 types:
   robot:

@@ -102,7 +102,7 @@ def test_hsvi_with_classes_finds_the_same_optimum():
     split = solve_hsvi(built, time_limit=120, target_gap=1e-2,
                        hidden_slots=model.hidden_slots)
     assert plain.converged and split.converged
-    assert split.lower == pytest.approx(19.01, abs=0.01)
+    assert split.lower == pytest.approx(17.92, abs=0.01)
     assert abs(split.lower - plain.lower) <= 1e-2
 
 

@@ -61,10 +61,11 @@ def test_refuses_undiscounted_models(tiger):
 
 
 def test_rock_sample_4_4_to_its_optimum(flat_of):
-    """This file's RockSample(4,4) (half-efficiency distance 20): the optimum 19.01,
-    certified by the upper bound; the controller earns it in simulation too."""
+    """The standard RockSample(4,4) (the sensor's efficiency e^(-d)): the optimum 17.92
+    (published: about 18.0), certified by the upper bound; the controller earns it (a
+    linear solve of its values)."""
     flat = flat_of("rock_sample.yaml", n=4, k=4)
     result = solve_hsvi(flat, time_limit=120, target_gap=1e-2)
     assert result.converged, (result.lower, result.upper)
-    assert result.lower == pytest.approx(19.01, abs=0.01)
+    assert result.lower == pytest.approx(17.92, abs=0.01)
     assert controller_value(flat, result.graph) == pytest.approx(result.lower, abs=1e-6)

@@ -97,7 +97,9 @@ def test_refuses_undiscounted_models(tiger):
 
 @pytest.mark.slow
 def test_rock_sample_4_4_value(flat_of):
-    """Published (SARSOP/HSVI, same APPL conventions: illegal moves -100): about 18.0."""
+    """The standard instance (illegal moves -100; published SARSOP/HSVI: about 18.0;
+    HSVI here brackets the optimum in 17.9245 ± 1e-3): Perseus on 1,000 sampled beliefs
+    stays below the optimum and within 5% of it."""
     flat = flat_of("rock_sample.yaml", n=4, k=4)
     t0 = time.perf_counter()
     result = solve_perseus(flat, n_beliefs=1000, rng=np.random.default_rng(0))
@@ -105,7 +107,7 @@ def test_rock_sample_4_4_value(flat_of):
     print(f"RS(4,4): Perseus value {result.value:.3f} after {result.stages} stages, "
           f"{result.backups} backups, {len(result.policy.alphas)} vectors, {seconds:.1f} s")
     assert result.converged
-    assert result.value == pytest.approx(18.0, abs=0.4)
+    assert 0.95 * 17.9245 <= result.value <= 17.9245 + 1e-3
     mean, half = evaluate_alpha_policy(flat, result.policy, episodes=2000,
                                        rng=np.random.default_rng(1))
     assert abs(mean - result.value) < 3 * half

@@ -60,7 +60,7 @@ def test_ipu_run_follows_the_controller_to_the_end(tmp_path, capsys):
     """A one-layer periodic controller on a task without a horizon runs until the task
     ends (RockSample(4,4): the exit), not ten steps as a finite graph would."""
     summary, _, out = planned(tmp_path, capsys, "tasks/rock_sample.yaml", "--solver", "hsvi")
-    assert summary["value"] == pytest.approx(19.01, abs=0.01)
+    assert summary["value"] == pytest.approx(17.92, abs=0.01)
     assert main(["run", str(out), "--seed", "3", "--json"]) == 0
     trial = json.loads(capsys.readouterr().out)
     assert trial["success"] and trial["actions"] > 10 and trial["replans"] == 0
