@@ -104,6 +104,11 @@ def test_hsvi_with_classes_finds_the_same_optimum():
     assert plain.converged and split.converged
     assert split.lower == pytest.approx(17.92, abs=0.01)
     assert abs(split.lower - plain.lower) <= 1e-2
+    # the controller of the per-class vectors earns their bound: a linear solve of its
+    # values over the export's flat model (same actions and symbols, other states)
+    from .test_hsvi import controller_value
+    flat = enumerate_model(model.task, 100_000)
+    assert controller_value(flat, split.graph) == pytest.approx(split.lower, abs=1e-6)
 
 
 def test_too_many_states_is_a_grounding_error():
