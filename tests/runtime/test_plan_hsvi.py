@@ -32,8 +32,8 @@ def test_auto_plans_tiger_with_hsvi_and_the_policy_earns_its_value(tmp_path, cap
 
 
 def test_a_time_limit_stops_the_trials(tmp_path, capsys):
-    summary, _, _ = planned(tmp_path, capsys, "tasks/rock_sample.yaml", "--solver", "hsvi",
-                            "--time-limit", "0.5")
+    summary, _, _ = planned(tmp_path, capsys, "tasks/rock_sample.yaml", "-p", "n=7", "-p",
+                            "k=8", "--solver", "hsvi", "--time-limit", "0.5")
     assert not summary["converged"]
     assert any(n.startswith("stopped at the time limit (0.5 s)") for n in summary["notes"])
 
