@@ -229,7 +229,7 @@ def solve(args, model, settings, progress=None):
 
 def _solve_hsvi(args, model, settings, progress):
     from ipu.compiler.errors import CheckError
-    from ipu.runtime.hsvi import DEFAULT_TIME_LIMIT, gap_text, plan_hsvi
+    from ipu.runtime.hsvi import DEFAULT_TIME_LIMIT, MEMORY_BUDGET, gap_text, plan_hsvi
     auto = bool(getattr(args, "solver_reason", None))
     if not 0 < model.discount < 1:
         raise BadPlanInput(f"hsvi needs a discount below 1, not {model.discount:g}",
@@ -253,6 +253,9 @@ def _solve_hsvi(args, model, settings, progress):
              f"({graph.width:,} nodes)"]
     if result.timed_out:
         notes.append(f"stopped at the time limit ({limit:g} s) before the gap closed")
+    elif result.out_of_memory:
+        notes.append(f"stopped at the memory budget of the bounds "
+                     f"({MEMORY_BUDGET / 2**30:g} GiB) before the gap closed")
     elif not result.converged:
         notes.append(f"stopped after the {trials:,} trials --trials allows, before the gap "
                      "closed")

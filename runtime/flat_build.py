@@ -27,6 +27,8 @@ from .kernel_table import kernel_table, legal, obs_likelihood, step
 
 LEGAL, ILLEGAL, TERMINAL = 0, 1, 2
 _OK, _TOO_MANY, _FAULT = 0, 1, 2
+# (state, action) rows the search may make: each takes about 70 bytes while it runs
+MAX_ROWS = 20_000_000
 
 
 @dataclass
@@ -199,7 +201,8 @@ def effects_draw(task) -> bool:
 
 def build(model, limit: int) -> SparseModel:
     """The SparseModel of a compiled model whose effects draw nothing. Raises
-    CannotBuild when they do, and GroundingError past ``limit`` states or on a fault."""
+    CannotBuild when they do, and GroundingError past ``limit`` states (or MAX_ROWS
+    state-action pairs) or on a fault."""
     from ipu.compiler.errors import GroundingError
     from ipu.compiler.export import _needs_time, _too_many, illegal_penalty
 
@@ -208,6 +211,7 @@ def build(model, limit: int) -> SparseModel:
     if effects_draw(task):
         raise CannotBuild(f"the effects of task '{task.name}' draw random numbers")
     lay = model.layout
+    limit = min(limit, MAX_ROWS // max(1, model.n_actions))
     keep_t = _needs_time(task)
     support = initial_support(*model.prior_tables(), model.sample_initial(1, 0)[0],
                               model.starts)

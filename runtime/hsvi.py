@@ -44,6 +44,13 @@ EXPORT_STATES = 100_000               # what the interpreter enumerates (a task 
                                       # effects draw random numbers)
 MAX_DEPTH = 500
 DEFAULT_TIME_LIMIT = 120.0            # seconds, when the caller gives none
+# Bytes the bounds may take (vectors and points); the trials stop there, the bounds so
+# far kept. A model without observable classes has vectors as long as its states.
+MEMORY_BUDGET = 4 << 30
+
+
+class _Full(Exception):
+    """The bounds would outgrow the memory budget."""
 
 
 @dataclass
@@ -59,6 +66,7 @@ class HSVIResult:
     converged: bool                   # the gap closed to ``target_gap``
     timed_out: bool
     history: list = field(default_factory=list)   # (trial, lower, upper, seconds)
+    out_of_memory: bool = False       # stopped at the memory budget
 
     @property
     def gap(self) -> float:
@@ -299,8 +307,10 @@ class _Bounds:
     """The growing lower bound (vectors per class and their plans) and upper bound
     (points)."""
 
-    def __init__(self, m: _Flat, blind: np.ndarray, corner: np.ndarray):
+    def __init__(self, m: _Flat, blind: np.ndarray, corner: np.ndarray,
+                 budget: int = MEMORY_BUDGET):
         self.m = m
+        self.budget = budget
         A, S, Z = m.A, m.S, m.Z
         cl = m.classes
         C = cl.count
@@ -384,10 +394,20 @@ class _Bounds:
             up = float(q_up.max())
         return low, up
 
+    def nbytes(self) -> int:
+        return self.pool.nbytes + self.pt_idx.nbytes + self.pt_p.nbytes
+
+    def _grow(self, name: str) -> None:
+        """Double one of the big arrays, unless that passes the memory budget."""
+        array = getattr(self, name)
+        if self.nbytes() + array.nbytes > self.budget:
+            raise _Full(name)
+        setattr(self, name, _grown(array))
+
     def _room(self, size: int) -> int:
         """The offset of ``size`` free entries of the pool (and a free vector slot)."""
         while self.used + size > len(self.pool):
-            self.pool = _grown(self.pool)
+            self._grow("pool")
         if self.K == len(self.vec_off):
             for name in ("vec_off", "vec_link", "vec_cls", "plan_action", "plan_next",
                          "plan_value"):
@@ -427,7 +447,8 @@ class _Bounds:
             self.link = _grown(self.link)
             self.pt_ptr = _grown(self.pt_ptr)
         while used + len(idx) > len(self.pt_idx):
-            self.pt_idx, self.pt_p = _grown(self.pt_idx), _grown(self.pt_p)
+            self._grow("pt_idx")
+            self._grow("pt_p")
         self.pt_idx[used:used + len(idx)] = idx
         self.pt_p[used:used + len(idx)] = p
         self.pt_ptr[P + 1] = used + len(idx)
@@ -446,26 +467,36 @@ def _grown(array: np.ndarray) -> np.ndarray:
 
 
 def solve_hsvi(flat, time_limit: float = 60.0, target_gap: float = 1e-3,
-               max_trials: int = 1_000_000, progress=None, hidden_slots=None) -> HSVIResult:
-    """Trials from the start belief until the gap there is below ``target_gap`` or the
-    time limit has passed (checked between trials). ``flat``: a FlatModel or a
-    SparseModel; with the task's ``hidden_slots`` the lower bound keeps its vectors per
-    observable class (flat_build.observable_classes) when the task allows it."""
+               max_trials: int = 1_000_000, progress=None, hidden_slots=None,
+               memory_budget: int = MEMORY_BUDGET) -> HSVIResult:
+    """Trials from the start belief until the gap there is below ``target_gap``, the
+    time limit has passed (checked between trials) or the bounds would pass
+    ``memory_budget`` bytes. ``flat``: a FlatModel or a SparseModel; with the task's
+    ``hidden_slots`` the lower bound keeps its vectors per observable class
+    (flat_build.observable_classes) when the task allows it."""
     started = time.perf_counter()
     m = _Flat(flat, hidden_slots)
     tol = 1e-6 * (1 - m.gamma)
     corner = _mdp_values(m.ptr, m.col, m.val, m.R, m.gamma, m.S, m.A, tol)
     blind = _blind_values(m.ptr, m.col, m.val, m.R, m.gamma, m.S, m.A, tol)
-    bounds = _Bounds(m, blind, corner)
+    bounds = _Bounds(m, blind, corner, memory_budget)
     root = (m.start_idx, m.start_p)
-    low, up = bounds.update(root)
+    full = False
+    try:
+        bounds.update(root)
+    except _Full:
+        full = True
+    low, up = bounds.lower(root), bounds.upper(root)
     history, trials, timed_out = [(0, low, up, time.perf_counter() - started)], 0, False
-    while up - low > target_gap and trials < max_trials:
+    while up - low > target_gap and trials < max_trials and not full:
         if time.perf_counter() - started >= time_limit:
             timed_out = True
             break
         epsilon = 0.5 * (up - low)
-        _trial(bounds, root, epsilon, m.gamma)
+        try:
+            _trial(bounds, root, epsilon, m.gamma)
+        except _Full:              # the bounds so far stay valid: stop here
+            full = True
         low, up = bounds.lower(root), bounds.upper(root)
         trials += 1
         history.append((trials, low, up, time.perf_counter() - started))
@@ -474,7 +505,7 @@ def solve_hsvi(flat, time_limit: float = 60.0, target_gap: float = 1e-3,
     graph = _plan_graph(bounds, root, low)
     return HSVIResult(low, up, graph, trials, bounds.backups, bounds.K, bounds.P,
                       time.perf_counter() - started, up - low <= target_gap, timed_out,
-                      history)
+                      history, full)
 
 
 def _trial(bounds: _Bounds, root, epsilon: float, gamma: float) -> None:

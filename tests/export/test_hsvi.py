@@ -69,3 +69,13 @@ def test_rock_sample_4_4_to_its_optimum(flat_of):
     assert result.converged, (result.lower, result.upper)
     assert result.lower == pytest.approx(17.92, abs=0.01)
     assert controller_value(flat, result.graph) == pytest.approx(result.lower, abs=1e-6)
+
+
+def test_a_memory_budget_stops_the_trials_with_valid_bounds(flat_of):
+    """Bounds that would outgrow the budget stop the search; what was found holds."""
+    flat = flat_of("rock_sample.yaml", n=4, k=4)
+    roomy = solve_hsvi(flat, time_limit=120, target_gap=1e-2)
+    tight = solve_hsvi(flat, time_limit=120, target_gap=1e-2, memory_budget=1 << 20)
+    assert tight.out_of_memory and not tight.converged and not roomy.out_of_memory
+    assert tight.lower <= roomy.upper + 1e-9 and roomy.lower <= tight.upper + 1e-9
+    assert controller_value(flat, tight.graph) == pytest.approx(tight.lower, abs=1e-6)
