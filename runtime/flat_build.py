@@ -27,7 +27,8 @@ from .kernel_table import kernel_table, legal, obs_likelihood, step
 
 LEGAL, ILLEGAL, TERMINAL = 0, 1, 2
 _OK, _TOO_MANY, _FAULT = 0, 1, 2
-# (state, action) rows the search may make: each takes about 70 bytes while it runs
+# (state, action) rows the search may make: each takes about 40 + 16 * symbols bytes
+# while it runs (twice that while its arrays double)
 MAX_ROWS = 20_000_000
 
 
@@ -170,7 +171,7 @@ def _explore(kernels, start, n_actions, sym_lo, sym_n, z_max, n_uniforms, t_slot
                     if states[j, x] != out[x]:       # a 64-bit collision: give up
                         return _FAULT, states[:n], nxt, reward, kind, sym_p, head, 0
             else:
-                if n == limit:
+                if n >= limit:
                     return _TOO_MANY, states[:n], nxt, reward, kind, sym_p, head, 0
                 if n == states.shape[0]:
                     states = _grow2(states)
@@ -219,6 +220,8 @@ def build(model, limit: int) -> SparseModel:
     if not keep_t:
         start[:, lay.t] = 0
     p0 = np.array([p for _, p in support])
+    if len(start) > limit:
+        raise _too_many(task, limit, 0)
     sigs = [model.alphabet.signature_of(g.schema) for g in task.ground_actions]
     sym_lo = np.array([g.offset for g in sigs], np.int64)
     sym_n = np.array([g.size for g in sigs], np.int64)

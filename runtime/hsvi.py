@@ -79,6 +79,9 @@ class _Flat:
     def __init__(self, model, hidden_slots=None):
         sm = model if isinstance(model, SparseModel) else from_flat(model)
         require_solvable(sm, MAX_STATES, "HSVI")
+        if not np.isfinite(sm.R).all():
+            raise ValueError("HSVI needs finite rewards; the model has a reward of "
+                             f"{sm.R[~np.isfinite(sm.R)].flat[0]}")
         self.ptr, self.col, self.val = sm.ptr, sm.col, sm.val
         self.O = np.ascontiguousarray(sm.obs)                    # [nnz, Z]
         self.R = np.ascontiguousarray(sm.R)                      # [A, S]
@@ -253,7 +256,9 @@ def _expand(ptr, col, val, O, R, gamma, S, A, Z, b_idx, b_p, c, after_cls, pool,
         for o in range(Z):
             nxt = after_cls[c, a, o]
             if nxt >= 0:
-                arg[a, o] = cls_head[nxt]       # any vector of the class, if o is unseen
+                # a symbol b does not see continues with the blind plan of the class it
+                # leads to (vector nxt * A + a): valid there, and it adds no nodes
+                arg[a, o] = nxt * A + a
             po = 0.0
             for i in range(idx.shape[0]):
                 po += mass[i, o]
@@ -395,7 +400,8 @@ class _Bounds:
         return low, up
 
     def nbytes(self) -> int:
-        return self.pool.nbytes + self.pt_idx.nbytes + self.pt_p.nbytes
+        return (self.pool.nbytes + self.pt_idx.nbytes + self.pt_p.nbytes
+                + self.plan_next.nbytes + 5 * self.vec_off.nbytes)
 
     def _grow(self, name: str) -> None:
         """Double one of the big arrays, unless that passes the memory budget."""
@@ -409,6 +415,8 @@ class _Bounds:
         while self.used + size > len(self.pool):
             self._grow("pool")
         if self.K == len(self.vec_off):
+            if self.nbytes() + self.plan_next.nbytes + 5 * self.vec_off.nbytes > self.budget:
+                raise _Full("vectors")
             for name in ("vec_off", "vec_link", "vec_cls", "plan_action", "plan_next",
                          "plan_value"):
                 setattr(self, name, _grown(getattr(self, name)))

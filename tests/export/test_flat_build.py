@@ -104,6 +104,9 @@ def test_hsvi_with_classes_finds_the_same_optimum():
     assert plain.converged and split.converged
     assert split.lower == pytest.approx(17.92, abs=0.01)
     assert abs(split.lower - plain.lower) <= 1e-2
+    # a symbol a belief does not see continues with a blind plan, so the controller
+    # holds little more than the plans it follows (17 nodes reachable)
+    assert plain.graph.width <= 30 and split.graph.width <= 30
     # the controller of the per-class vectors earns their bound: a linear solve of its
     # values over the export's flat model (same actions and symbols, other states)
     from .test_hsvi import controller_value
@@ -111,11 +114,22 @@ def test_hsvi_with_classes_finds_the_same_optimum():
     assert controller_value(flat, split.graph) == pytest.approx(split.lower, abs=1e-6)
 
 
-def test_too_many_states_is_a_grounding_error():
+@pytest.mark.parametrize("limit", [100, 16, 10])
+def test_too_many_states_is_a_grounding_error(limit):
+    """Also when the start belief alone (16 states) passes the limit."""
     from ipu.compiler.errors import GroundingError
     model = load("tasks/rock_sample.yaml", n=4, k=4)
-    with pytest.raises(GroundingError, match="more than 100 states"):
-        flat_build.build(model, 100)
+    with pytest.raises(GroundingError, match=f"more than {limit} states"):
+        flat_build.build(model, limit)
+    assert flat_build.build(model, 320).S == 320
+
+
+def test_hsvi_refuses_rewards_that_are_not_finite():
+    model = load("tasks/rock_sample.yaml", n=4, k=4)
+    built = flat_build.build(model, 1000)
+    built.R[0, 0] = np.nan
+    with pytest.raises(ValueError, match="finite rewards"):
+        solve_hsvi(built, time_limit=1)
 
 
 def test_effects_that_draw_are_left_to_the_export():
