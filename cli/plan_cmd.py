@@ -43,7 +43,8 @@ def add_plan(sub) -> None:
                        "constrained variant (cpgi), the exact solver for small tasks (exact: "
                        "deterministic ones, or stochastic ones with a horizon), heuristic "
                        "search value iteration over the flat model with both bounds (hsvi: "
-                       "stochastic tasks of up to 100,000 states), or a baseline: the "
+                       "stochastic tasks of up to 1,000,000 states, 100,000 when their "
+                       "effects draw random numbers), or a baseline: the "
                        "thesis' random useful-action policy (random) or greedy one-step "
                        "with belief tracking (greedy); auto: the exact optimum when the "
                        "task is deterministic and small enough, hsvi when it is stochastic "
@@ -273,7 +274,7 @@ def auto_solver(model) -> tuple[str, str]:
         n = len(model.task.constraints)
         return "cpgi", (f"the task has {n} constraint{'s' * (n != 1)}, which only the "
                         "constrained planner keeps")
-    from ipu.runtime.flat_build import effects_draw
+    from ipu.compiler.reference import effects_draw
     log10 = model.task.stats.get("state_space_log10", float("inf"))
     limit = (AUTO_HSVI_LOG10_STATES if effects_draw(model.task)
              else AUTO_HSVI_COMPILED_LOG10_STATES)

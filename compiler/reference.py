@@ -103,6 +103,14 @@ def max_draws(task: ir.TaskIR) -> int:
     return worst
 
 
+def effects_draw(task: ir.TaskIR) -> bool:
+    """Whether any action's effects or settle rules draw random numbers (the channels'
+    noise and availability do not count: they only change what is observed)."""
+    if any(_stmt_draws(r.effects, task) for r in task.settle):
+        return True
+    return any(_stmt_draws(s.effects, task) for s in task.actions.values())
+
+
 def _loop_size(rule, task) -> int:
     return 1
 

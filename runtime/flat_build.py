@@ -23,6 +23,8 @@ import numpy as np
 from numba import njit, types
 from numba.typed import Dict
 
+from ipu.compiler.reference import effects_draw
+
 from .kernel_table import kernel_table, legal, obs_likelihood, step
 
 LEGAL, ILLEGAL, TERMINAL = 0, 1, 2
@@ -191,15 +193,6 @@ class CannotBuild(Exception):
     """The task's steps draw random numbers in their effects (use the export)."""
 
 
-def effects_draw(task) -> bool:
-    """Whether any action's effects or settle rules draw random numbers (the channels'
-    noise and availability do not count: they only change what is observed)."""
-    from ipu.compiler.reference import _stmt_draws
-    if any(_stmt_draws(r.effects, task) for r in task.settle):
-        return True
-    return any(_stmt_draws(s.effects, task) for s in task.actions.values())
-
-
 def build(model, limit: int) -> SparseModel:
     """The SparseModel of a compiled model whose effects draw nothing. Raises
     CannotBuild when they do, and GroundingError past ``limit`` states (or MAX_ROWS
@@ -244,9 +237,9 @@ def build(model, limit: int) -> SparseModel:
     for a in range(A):
         rows = acts == a
         own = sym_to_obs[sym_lo[a]:sym_lo[a] + sym_n[a]]
-        looped = rows & (kind != LEGAL)
+        stepped, looped = rows & (kind == LEGAL), rows & (kind != LEGAL)
         for k, o in enumerate(own):
-            obs[rows & (kind == LEGAL), o] += sym_p[rows & (kind == LEGAL), k]
+            obs[stepped, o] += sym_p[stepped, k]
             obs[looped, o] += 1.0 / len(own)
     total = obs.sum(axis=1)
     if np.abs(total - 1).max() > 1e-9:

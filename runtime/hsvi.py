@@ -586,11 +586,12 @@ def flat_model_of(model, max_states: int = MAX_STATES) -> SparseModel:
     no random numbers (seconds for 10^5 states), else by the reference interpreter
     (`ipu export`'s enumeration, up to EXPORT_STATES states)."""
     from ipu.compiler.export import enumerate_model
+    from ipu.compiler.reference import effects_draw
 
-    from . import flat_build
+    from .flat_build import build
     from .planner import is_compiled
-    if is_compiled(model) and not flat_build.effects_draw(model.task):
-        return flat_build.build(model, max_states)
+    if is_compiled(model) and not effects_draw(model.task):
+        return build(model, max_states)
     return from_flat(enumerate_model(model.task, min(max_states, EXPORT_STATES)))
 
 

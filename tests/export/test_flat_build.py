@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from ipu.compiler.export import enumerate_model
+from ipu.compiler.reference import effects_draw
 from ipu.runtime import flat_build
 from ipu.runtime.hsvi import solve_hsvi
 from ipu.testing import load
@@ -36,7 +37,7 @@ def _export_rows(flat):
 @pytest.mark.parametrize("path,params", CASES, ids=["rs44", "rs55", "boxes3-noisy-user"])
 def test_the_compiled_enumeration_is_the_exports(path, params):
     model = load(path, **params)
-    assert not flat_build.effects_draw(model.task)
+    assert not effects_draw(model.task)
     built = flat_build.build(model, 100_000)
     flat = enumerate_model(model.task, 100_000)
     first_copy = {}
@@ -134,6 +135,6 @@ def test_hsvi_refuses_rewards_that_are_not_finite():
 
 def test_effects_that_draw_are_left_to_the_export():
     model = load("tasks/tiger.yaml")
-    assert flat_build.effects_draw(model.task)
+    assert effects_draw(model.task)
     with pytest.raises(flat_build.CannotBuild):
         flat_build.build(model, 1000)
