@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml
 		apt-get install -y -q --no-install-recommends chromium >/dev/null; } || \
 		echo "make: chromium is not installed, so the browser tests will be skipped"
 	# the planning passes serve every task: compiled once here, not at the first plan
-	$(BIN)/python -m ipu.runtime.planner
+	$(BIN)/python -m ipu.runtime.precompile
 	touch $(STAMP)
 
 # The reference task end to end: check, plan, simulate, draw, run one trial that keeps

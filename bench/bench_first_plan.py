@@ -42,7 +42,7 @@ def main() -> None:
         for stale in PASSES_CACHE.glob("passes.*.nb*"):
             stale.unlink()
         rows.append(("compile the planning passes (once per install)", 1,
-                     wall([str(BIN / "python"), "-m", "ipu.runtime.planner"], dict(os.environ))))
+                     wall([str(BIN / "python"), "-m", "ipu.runtime.precompile"], dict(os.environ))))
     cold, warm = [], []
     with tempfile.TemporaryDirectory() as out:
         plan = [str(BIN / "ipu"), "plan", "tasks/box_stacking.yaml", "-p",

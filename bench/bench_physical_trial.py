@@ -18,7 +18,7 @@ import statistics
 import time
 
 import ipu.runtime.execute as execute_module
-from ipu.cli.pymunk_world import arm_factory
+from ipu.app.pymunk_world import arm_factory
 from ipu.compiler import check_task, compile_task
 from ipu.compiler.check import CheckOptions
 from ipu.dsl import load_task_file

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
 from .commands import add_task_options, compile_checked, count, load_checked, seed
-from .report import EXIT_OK, bad_input
+from .report import EXIT_OK, bad_input, print_json
 
 
 def add_agreement(sub) -> None:
@@ -39,7 +38,7 @@ def run_agreement(args) -> int:
     from ipu.hardware import ArmError
     from ipu.runtime.agreement import distinct, measure, random_states
 
-    from .pymunk_world import arm_factory
+    from ipu.app.pymunk_world import arm_factory
     _, task = load_checked(args)
     if task.world is None:
         return bad_input(f"{args.task}: task {task.name} has no world: section",
@@ -60,7 +59,7 @@ def run_agreement(args) -> int:
     if args.pictures:
         summary["pictures"] = _draw_worst(model, result, args)
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print_json(summary)
     else:
         _print(summary)
     return EXIT_OK
@@ -96,7 +95,7 @@ def _draw_worst(model, result, args) -> list[str]:
     from ipu.runtime.execute import WorldStop
     from ipu.runtime.physical import PhysicalWorld
 
-    from .pymunk_world import Frames, arm_factory
+    from ipu.app.pymunk_world import Frames, arm_factory
     out = []
     for i, case in enumerate(result.worst(args.worst)):
         world = PhysicalWorld(model, case.state, args.seed, arm_factory(model.task.world))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import secrets
 import signal
 import sys
 
@@ -10,6 +11,7 @@ from .commands import add_listen_options, seconds
 from .report import EXIT_OK, bad_input
 
 LOCAL = "127.0.0.1"
+LOOPBACK = (LOCAL, "localhost", "::1")
 
 
 def add_bridge(sub) -> None:
@@ -28,7 +30,8 @@ def add_bridge(sub) -> None:
                    "or all; docs/hardware.md says what each does)")
     p.add_argument("--token", default=os.environ.get("IPU_BRIDGE_TOKEN"), metavar="T",
                    help="require this shared token in the client's hello (default: "
-                   "$IPU_BRIDGE_TOKEN)")
+                   "$IPU_BRIDGE_TOKEN; listening beyond this machine without one, the "
+                   "bridge makes up a token and prints it)")
     p.add_argument("--heartbeat", type=seconds(0.01, 60), default=0.5, metavar="S",
                    help="seconds between heartbeats (default 0.5)")
     p.set_defaults(run=run_bridge)
@@ -43,16 +46,19 @@ def run_bridge(args) -> int:
             parse_fault(word, faults)
     except ValueError as exc:
         return bad_input(f"--fault: {exc}", "e.g. --fault drop:2 --fault delay:3:40")
-    bridge = FakeBridge(args.host, args.port, faults, token=args.token,
+    token = args.token or (None if args.host in LOOPBACK else secrets.token_urlsafe(12))
+    bridge = FakeBridge(args.host, args.port, faults, token=token,
                         heartbeat=args.heartbeat)
     try:
         port = bridge.start()
     except OSError as exc:
         return bad_input(f"ipu bridge: cannot listen on {args.host}:{args.port}: "
                          f"{exc.strerror or exc}", "choose another --port (0: any free one)")
-    if args.host != LOCAL:
+    if args.host not in LOOPBACK:
+        made_up = "" if args.token else (f"; clients must give this token: --token {token} "
+                                         "(or $IPU_BRIDGE_TOKEN)")
         print(f"ipu bridge: listening beyond this machine on {args.host}: anyone who can "
-              "reach the port can move the arm" + ("" if args.token else "; set --token"),
+              "reach the port and knows the token can move the arm" + made_up,
               file=sys.stderr)
     print(f"ipu bridge: listening on {args.host}:{port}", flush=True)
     signal.signal(signal.SIGTERM, lambda *_: bridge.stop())

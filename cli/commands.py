@@ -6,32 +6,11 @@ import argparse
 import json
 import sys
 
-from ipu.compiler.check import CheckOptions, check_task
-from ipu.dsl.source import Span
+from ipu.app import tasks
+from ipu.app.tasks import COMMAND_LINE
 
-from .report import EXIT_OK, print_warnings, remember_source
+from .report import EXIT_OK, print_json, print_warnings
 from .summary import check_json, check_text
-
-
-COMMAND_LINE = "<command line>"
-
-
-def param_overrides(pairs: list[str], origin: str = COMMAND_LINE) -> dict:
-    """name -> (text, span); the spans point into the -p options, shown as one line,
-    of the command line or of wherever else they came from (a policy file's record)."""
-    options = [f"-p {pair}".replace("\n", " ") for pair in pairs or []]
-    remember_source(origin, " ".join(options))
-    out, col = {}, 1
-    for pair, option in zip(pairs or [], options):
-        span = Span(origin, 1, col, 1, col + len(option))
-        col += len(option) + 1
-        name, sep, value = pair.partition("=")
-        if not sep or not name.strip():
-            from ipu.compiler.errors import ParameterError
-            hint = f"write -p {name.strip()}=VALUE" if name.strip() else "for example -p boxes=5"
-            raise ParameterError(f"-p {pair}: expected name=value", span, hint)
-        out[name.strip()] = (value.strip(), span)
-    return out
 
 
 def unwritable(option: str, path) -> tuple[str, str] | None:
@@ -39,12 +18,23 @@ def unwritable(option: str, path) -> tuple[str, str] | None:
     minutes of planning are not lost to a missing folder at the end."""
     import tempfile
     from pathlib import Path
+
+    from ipu.runtime.documents import not_a_regular_file, output_refusal
     if not path:
         return None
     target = Path(path)
     folder = target.resolve().parent
     if target.is_dir():
         return f"{option} {path}: that is a folder, not a file", "name a file"
+    # `rm *` in that folder would read such a name as an option (-rf.yaml: -r -f ...)
+    if target.name.startswith("-"):
+        return (f"{option} {path}: a file name that starts with '-' is read as an option "
+                "by other commands", f"name it without the '-', e.g. "
+                f"{target.name.lstrip('-') or 'output'}")
+    # a device or a pipe can be written to, but the atomic rename would replace the node
+    if (what := not_a_regular_file(target)) is not None:
+        message, hint = output_refusal(path, what)
+        return f"{option} {message}", hint
     if not folder.is_dir():
         return (f"{option} {path}: the folder {target.parent} does not exist",
                 "create it first, or write the file elsewhere")
@@ -127,61 +117,32 @@ def add_task_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--prefs", metavar="FILE", help="a preference file (constraints, params)")
     p.add_argument("--max-actions", type=count(1, 10_000_000), default=100_000, metavar="N",
                    help="refuse to ground more actions than this (default 100000)")
+    p.add_argument("--allow-import-outside", type=_existing_folder, metavar="ROOT",
+                   help="let the task's imports take files under the folder ROOT too "
+                   "(default: only the importing file's folder and the folders below it)")
+
+
+def _existing_folder(text: str) -> str:
+    """An argparse type: the path of a folder that exists."""
+    import os
+    if not os.path.isdir(text):
+        raise argparse.ArgumentTypeError(f"'{text}' is not a folder")
+    return text
 
 
 def load_checked(args):
     """Load and check the task named on the command line; returns (spec, task IR)."""
-    from ipu.dsl import load_prefs_file, load_task_file
-    spec = _load(load_task_file, args.task, "ipu-prefs", "a preference file, not a task file",
-                 "give the task as TASK and this file with --prefs FILE")
-    prefs = _load(load_prefs_file, args.prefs, "ipu", "a task file, not a preference file",
-                  "give it as TASK; --prefs takes a file that starts with 'ipu-prefs: 1'") \
-        if args.prefs else None
-    if prefs is not None:
-        _prefs_match(prefs, spec)
     origin = getattr(args, "params_origin", None) or COMMAND_LINE
-    options = CheckOptions(overrides=param_overrides(args.params, origin), prefs=prefs,
-                           max_actions=args.max_actions)
-    return spec, check_task(spec, options)
-
-
-def _load(loader, path, other_key, what, hint):
-    """Load with ``loader``; a file of the other kind gets one message, not a dozen."""
-    from ipu.dsl import SchemaError, TaskError, TaskErrors, load_yaml
-    from ipu.dsl.yamlpos import MAX_TEXT_CHARS
-    try:
-        return loader(path)
-    except (TaskError, TaskErrors):
-        try:
-            with open(path, encoding="utf-8") as f:
-                data = load_yaml(f.read(MAX_TEXT_CHARS + 1), path)
-        except (OSError, UnicodeDecodeError, TaskError):
-            data = None
-        if isinstance(data, dict) and other_key in data:
-            raise SchemaError(f"this is {what}", data.key_spans.get(other_key), hint) from None
-        raise
+    return tasks.load_checked(args.task, args.params, args.prefs, args.max_actions, origin,
+                              getattr(args, "allow_import_outside", None))
 
 
 def compile_checked(args, task):
-    """The Model of a task checked from ``args`` (task and prefs paths); the texts
-    enter the task hash, so both are read here, once."""
-    from pathlib import Path
-
-    from ipu.compiler import compile_task
-    prefs_text = Path(args.prefs).read_text(encoding="utf-8") if args.prefs else None
-    model = compile_task(task, Path(args.task).read_text(encoding="utf-8"),
-                         prefs_text=prefs_text)
+    """The Model of a task checked from ``args`` (task and prefs paths)."""
+    model = tasks.compile_checked(task, args.task, args.prefs)
     if model.cache_note:
         print(f"ipu: note: {model.cache_note}", file=sys.stderr)
     return model
-
-
-def _prefs_match(prefs, spec):
-    if str(prefs.task) != str(spec.task):
-        from ipu.dsl.errors import SchemaError
-        raise SchemaError(f"this preference file is for task '{prefs.task}', not "
-                          f"'{spec.task}'", getattr(prefs.task, "span", None),
-                          "use the preference file written for this task")
 
 
 # ---------------------------------------------------------------- check
@@ -201,7 +162,7 @@ def add_check(sub) -> None:
 def run_check(args) -> int:
     _, task = load_checked(args)
     if args.json:
-        print(json.dumps(check_json(task), indent=2))
+        print_json(check_json(task))
     else:
         print_warnings(task.warnings)
         print(check_text(task, args.task))

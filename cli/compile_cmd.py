@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 from .commands import add_task_options, compile_checked, load_checked
-from .report import EXIT_OK, print_warnings
+from .report import EXIT_OK, print_json, print_warnings
 
 
 def add_compile(sub) -> None:
@@ -31,7 +30,7 @@ def run_compile(args) -> int:
                "compile_s": round(model.compile_s, 3), "cache_hit": model.cache_hit}
         if args.show:
             doc |= {"source_path": model.source_path, "source": _source(model)}
-        print(json.dumps(doc, indent=2))
+        print_json(doc)
         return EXIT_OK
     print_warnings(task.warnings)
     if args.show:

@@ -32,7 +32,8 @@ def add_export(sub) -> None:
 
 
 def run_export(args) -> int:
-    from ipu.compiler.export import enumerate_model, pomdp_text, write_pomdp
+    from ipu.app.exports import write_pomdp
+    from ipu.compiler.export import enumerate_model, pomdp_text
     if problem := unwritable("-o", args.output):
         return bad_input(*problem)
     _, task = load_checked(args)

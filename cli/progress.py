@@ -12,14 +12,14 @@ import sys
 
 
 @contextlib.contextmanager
-def planning_progress(args, iterations: int):
+def planning_progress(args, iterations: int, solver: str = ""):
     """Yields ``show(it, value, cvalue, elapsed)`` for plan_pgi, or None."""
     if args.quiet or args.json:
         yield None
         return
     if not sys.stderr.isatty():
         def line(it, value, cvalue, elapsed):
-            extra = f" constraint {cvalue:.3f}" if getattr(args, "solver", "") == "cpgi" else ""
+            extra = f" constraint {cvalue:.3f}" if solver == "cpgi" else ""
             print(f"planning: iteration {it}/{iterations} value {value:.4f}{extra} "
                   f"({elapsed:.1f} s)", file=sys.stderr, flush=True)
         yield line

@@ -3,17 +3,19 @@
 from __future__ import annotations
 
 import os
+import stat
 import sys
 import tempfile
 import traceback
 
 from ipu.dsl.errors import TaskError, TaskErrors, escape_controls
+from ipu.dsl.source import TEXTS
 
 EXIT_OK, EXIT_BUG, EXIT_BAD_INPUT = 0, 1, 2
 
 
 # Text that is not in a file but that errors point into, such as the -p options.
-_SOURCES: dict[str, str] = {}
+_SOURCES = TEXTS
 
 
 # A file with thousands of mistakes is usually one mistake repeated; the first ones
@@ -25,21 +27,28 @@ _LINES: dict[str, list[str] | None] = {}
 
 def _source_lines(path: str) -> list[str] | None:
     """The lines of a file errors point into, read and split once."""
-    if path not in _LINES:
+    if path not in _LINES or path in _SOURCES:     # remembered text may be replaced
         text = _SOURCES.get(path)
         if text is None:
-            try:
-                with open(path, encoding="utf-8") as f:
-                    text = f.read()
-            except (OSError, UnicodeDecodeError):
-                text = None
+            text = _task_file_text(path)
         _LINES[path] = text.splitlines() if text is not None else None
     return _LINES[path]
 
 
-def remember_source(name: str, text: str) -> None:
-    _SOURCES[name] = text
-    _LINES.pop(name, None)
+def _task_file_text(path: str) -> str | None:
+    """The text of the file at ``path`` when it is an ipu file (a regular file with a
+    version key: ``ipu:``, ``ipu-lib:`` or ``ipu-prefs:``), else None: an error that
+    points into another file (a process environment, a password file) shows no line
+    of it. A device or a pipe is not even opened."""
+    from ipu.dsl.yamlpos import MAX_TEXT_CHARS, looks_like_ipu_file
+    try:
+        if not stat.S_ISREG(os.stat(path).st_mode):
+            return None
+        with open(path, encoding="utf-8") as f:
+            text = f.read(MAX_TEXT_CHARS + 1)
+    except (OSError, UnicodeDecodeError, ValueError):
+        return None
+    return text if looks_like_ipu_file(text) else None
 
 
 def printable(text: str) -> str:
@@ -74,6 +83,15 @@ def print_errors(exc: BaseException, stream=None) -> None:
 
 def print_warnings(warnings, stream=None) -> None:
     _print_first(warnings, stream or sys.stderr, " warnings")
+
+
+def print_json(value) -> None:
+    """One JSON document on stdout, strict: null where a number is undefined (NaN and
+    infinities are not JSON, and strict parsers refuse them)."""
+    import json
+
+    from ipu.runtime.documents import strict_json
+    print(json.dumps(strict_json(value), indent=2, allow_nan=False))
 
 
 def bad_input(message: str, hint: str | None = None) -> int:

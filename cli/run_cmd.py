@@ -3,16 +3,20 @@ tracking the belief, replanning when the graph cannot be followed; keep what was
 
 from __future__ import annotations
 
-import json
 import os
 import select
 import sys
 import time
 from pathlib import Path
 
-from .plan_cmd import load_policy_model
+from ipu.app.policies import replan_settings
+from ipu.app.simulation import policy_of
+from ipu.app.trials import trial_summary
+from ipu.app.worlds import make_world, true_state
+
+from .plan_cmd import add_online_budget, load_policy_model
 from .commands import seconds, seed, unwritable
-from .report import EXIT_OK, bad_input
+from .report import EXIT_OK, bad_input, print_json
 
 
 def add_run(sub) -> None:
@@ -55,6 +59,7 @@ def add_run(sub) -> None:
     p.add_argument("--seed", type=seed, default=0, metavar="S")
     p.add_argument("--task", metavar="TASK", help="the task file, if it has moved")
     p.add_argument("--prefs", metavar="FILE", help="the preference file, if it has moved")
+    add_online_budget(p, "the policy file's")
     p.add_argument("--json", action="store_true")
     p.set_defaults(run=run_run)
 
@@ -62,7 +67,7 @@ def add_run(sub) -> None:
 def run_run(args) -> int:
     from ipu.hardware import ArmError
     from ipu.runtime.knowledge import read_knowledge
-    from ipu.runtime.pgi import PGISettings, SettingsError
+    from ipu.runtime.pgi import SettingsError
     from ipu.runtime.documents import JsonLinesLog
     from ipu.runtime.execute import TerminalUser, execute
     from ipu.runtime.tracking import ImpossibleHistory
@@ -80,15 +85,18 @@ def run_run(args) -> int:
         return bad_input(*problem)
     trials = read_knowledge(args.knowledge, model)[1] if args.knowledge else 0
     try:
-        settings = _replan_settings(doc, PGISettings)
+        settings = replan_settings(doc)
+        policy = policy_of(model, doc, graph, args.seed, args.time_per_step,
+                           args.trials_per_step)
     except SettingsError as exc:
         return bad_input(f"{args.policy}: solver.settings: {exc}",
                          "plan again with `ipu plan TASK -o FILE`")
     try:
-        world = make_world(args, model, state)
+        world = make_world(args.world, model, state, args.seed, _link(args))
     except ArmError as exc:                      # the robot bridge is unreachable or refuses
-        return bad_input(f"--world {args.world}: {exc}", "is the bridge running and is this "
-                         "its address? `ipu bridge --port P` starts a simulated one")
+        return bad_input(f"--world {args.world}: {exc}", getattr(exc, "hint", None) or
+                         "is the bridge running and is this its address? `ipu bridge --port "
+                         "P` starts a simulated one")
     if isinstance(user, TerminalUser):
         user.state = world.observed
     frames = _frames(world) if args.render else None
@@ -96,7 +104,7 @@ def run_run(args) -> int:
     show = _steps(None if args.json else _printer(model), frames,
                   log.write if log else None)
     try:
-        trial = execute(model, graph, world, user, settings, args.seed, on_step=show,
+        trial = execute(model, policy, world, user, settings, args.seed, on_step=show,
                         replan_exact=doc["solver"]["name"] == "exact")
     except KeyboardInterrupt:
         return _interrupted(world, log)
@@ -115,9 +123,9 @@ def run_run(args) -> int:
         frames.save(args.render)
     if trial.stopped:
         print(f"ipu run: the trial stopped safely: {trial.stopped}", file=sys.stderr)
-    summary = trial_summary(model, trial, args)
+    summary = trial_summary(model, trial, args.world, args.log, args.knowledge, args.render)
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print_json(summary)
     else:
         for key, value in summary.items():
             if key == "totals":
@@ -169,27 +177,14 @@ def _close(world) -> None:
         close()
 
 
-def make_world(args, model, state):
-    from ipu.runtime.execute import ModelWorld
-    if args.world == "model":
-        return ModelWorld(model, state, args.seed)
-    from ipu.hardware import ArmError
-    from ipu.runtime.physical import PhysicalWorld
-    if args.world == "pymunk":
-        from .pymunk_world import arm_factory
-        make_arm = arm_factory(model.task.world)
-    else:
-        from ipu.hardware.tcp_arm import LinkSettings
-
-        from .tcp_world import parse_address, tcp_arm_factory
-        host, port = parse_address(args.world)
-        link = LinkSettings(command_timeout=args.command_timeout, token=args.token)
-        make_arm = tcp_arm_factory(model.task.world, host, port, link)
-    return PhysicalWorld(model, state, args.seed, make_arm, (ArmError,))
+def _link(args):
+    """The link settings of a tcp world, from the options."""
+    from ipu.hardware.tcp_arm import LinkSettings
+    return LinkSettings(command_timeout=args.command_timeout, token=args.token)
 
 
 def _frames(world):
-    from .pymunk_world import Frames
+    from ipu.app.pymunk_world import Frames
     return Frames(world)
 
 
@@ -207,7 +202,7 @@ def _unusable_outputs(args, model):
     """(message, hint) when an option cannot work, found before the trial starts;
     ValueError (message, hint) for an address that is not one."""
     if args.world not in ("model", "pymunk"):
-        from .tcp_world import parse_address
+        from ipu.app.tcp_world import parse_address
         parse_address(args.world)
     if args.world != "model" and model.task.world is None:
         return (f"{model.task.file}: task {model.task.name} has no world: section, so it "
@@ -274,87 +269,8 @@ def _ask(prompt: str, timeout: float | None) -> str:
     return line.decode("utf-8", "replace")
 
 
-def true_state(model, text: str, seed: int):
-    """The world's initial state: sampled from the policy's belief, then --hidden."""
-    state = model.sample_initial(1, seed + 104_729)[0].copy()
-    names = {model.layout.names[s]: s for s in model.hidden_slots}
-    for item in filter(None, (x.strip() for x in text.split(","))):
-        name, sep, value = item.partition("=")
-        if not sep or name.strip() not in names:
-            raise ValueError(f"--hidden {item}: not NAME=VALUE with a hidden property NAME",
-                             "hidden properties: " + ", ".join(names))
-        slot = names[name.strip()]
-        state[slot] = _hidden_value(model, slot, name.strip(), value.strip(), item)
-    return state
-
-
-def _hidden_value(model, slot: int, name: str, text: str, item: str) -> int:
-    """The slot value of a --hidden item: an integer in the domain, an enum value's
-    name, or true/false."""
-    obj, prop = model.layout.slots[slot]
-    decl = model.task.objects[obj]
-    ty = model.task.types[decl.type_name].prop(prop).ty
-    lo, hi = decl.domains[prop]
-    words = {}
-    if ty.kind == "enum":
-        words = {v: i for i, v in enumerate(model.task.enums[ty.name])}
-    elif ty.kind == "bool":
-        words = {"false": 0, "true": 1}
-    if text in words:
-        return words[text]
-    try:
-        v = int(text)
-    except ValueError:
-        v = None
-    if v is None or not lo <= v <= hi:
-        takes = ", ".join(words) if words else f"{lo}..{hi}"
-        raise ValueError(f"--hidden {item}: {name} takes {takes}",
-                         f"e.g. --hidden {name}={next(iter(words), lo)}")
-    return v
-
-
-def _replan_settings(doc, settings_type):
-    """The policy's own solver settings, for plans made during execution."""
-    known = settings_type.__dataclass_fields__
-    kept = {k: v for k, v in doc["solver"]["settings"].items() if k in known}
-    settings = settings_type(**kept)
-    settings.validate()              # SettingsError: the policy file's settings, refused
-    return settings
-
-
 def _printer(model):
     def show(step):
         mark = "  (replanned: " + step["replanned"] + ")" if step["replanned"] else ""
         print(f"{step['t']:3d}  {step['action']:<28} → {step['observation']}{mark}")
     return show
-
-
-def trial_summary(model, trial, args) -> dict:
-    from ipu.compiler.layout import STATUS_NAMES
-    totals = observation_totals(model, trial.steps)
-    status = "stopped" if trial.stopped else STATUS_NAMES[trial.status]
-    return {"success": trial.success, "actions": trial.actions,
-            "questions": trial.questions, "fallen": totals.get("fallen"),
-            "discounted_reward": round(trial.discounted_reward, 9),
-            "unanswered": trial.unanswered, "replans": trial.replans,
-            "surprises": trial.surprises,
-            "status": status, "stopped": trial.stopped, "world": args.world,
-            "log": args.log, "knowledge": args.knowledge, "render": args.render,
-            "totals": totals}
-
-
-def observation_totals(model, steps) -> dict:
-    """Per integer observation channel, the sum of its values over the trial (the
-    contract's ``fallen`` is that sum for a channel called ``fallen``)."""
-    index = {name: i for i, name in enumerate(model.obs_names)}
-    totals: dict[str, int] = {}
-    for step in steps:
-        symbol = index.get(step["observation"])       # None: a question nobody answered
-        if symbol is None:
-            continue
-        sig = model.alphabet.owner(symbol)
-        for channel, i in zip(sig.channels, sig.decode(symbol)):
-            if channel.ty.kind == "int" and i < len(channel.values):
-                totals[channel.name] = totals.get(channel.name, 0) + int(channel.values[i])
-    return totals
-

@@ -41,6 +41,7 @@ def run_serve(args) -> int:
 
         from ipu.web.app import create_app
         from ipu.web.jobs import Session
+        from ipu.web.server import config
     except ImportError as exc:
         return bad_input(f"ipu serve needs the web parts ({exc.name} is not installed)",
                          "pip install 'ipu[ui]'")
@@ -62,8 +63,7 @@ def run_serve(args) -> int:
     shown = "127.0.0.1" if args.host in ("0.0.0.0", "::") else args.host
     print(f"ipu serve: http://{_bracketed(shown)}:{port}/ (writing to {out}/; Ctrl-C stops)",
           flush=True)
-    config = uvicorn.Config(app, log_level="warning", access_log=False)
-    uvicorn.Server(config).run(sockets=[sock])
+    uvicorn.Server(config(app)).run(sockets=[sock])
     return EXIT_OK
 
 

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-import json
+import sys
 import time
 
 from .commands import add_task_options, compile_checked, count, load_checked, seed
-from .report import EXIT_OK, bad_input
+from .report import EXIT_OK, bad_input, print_json
 
 EXIT_PROPERTY_FAILS = 1
+PROGRESS_EVERY = 5.0            # seconds between progress lines on stderr
 
 
 def add_test(sub) -> None:
@@ -47,8 +48,13 @@ def run_test(args) -> int:
     from ipu.runtime.property_search import search
     from ipu.runtime.testing import check_model
     _, task = load_checked(args)
+    say = _silent if args.json else _to_stderr
+    if not _cached(args, task):
+        say(f"testing: compiling the model of {len(task.properties):,} properties")
     model = compile_checked(args, task)
     started = time.perf_counter()
+    if not args.exhaustive and args.walks and task.properties:
+        say(f"testing: {args.walks:,} compiled random walks first")
     if args.exhaustive:
         try:
             report = exhaust(model, args.max_states)
@@ -57,17 +63,50 @@ def run_test(args) -> int:
                              "make the task smaller")
     else:
         steps = args.max_steps or min(model.horizon or 30, 30)
-        report = search(model, args.examples, args.seed, steps, fast=args.walks)
+        report = search(model, args.examples, args.seed, steps, fast=args.walks,
+                        progress=None if args.json else property_progress(started))
     report.model_problems = check_model(model, seed=args.seed)
     elapsed = time.perf_counter() - started
     if args.json:
-        print(json.dumps(report_json(model, report, args.task, elapsed), indent=2))
+        print_json(report_json(model, report, args.task, elapsed))
     else:
         print("\n".join(report_lines(model, report, args.task, elapsed)))
     return EXIT_OK if report.ok else EXIT_PROPERTY_FAILS
 
 
 # ---------------------------------------------------------------- for people
+
+
+def _to_stderr(text: str) -> None:
+    print(text, file=sys.stderr, flush=True)
+
+
+def _silent(text: str) -> None:
+    pass
+
+
+def _cached(args, task) -> bool:
+    """Whether the model is in the cache already (compiling a task of thousands of
+    properties takes minutes, which deserve a line)."""
+    from pathlib import Path
+
+    from ipu.compiler.model import is_compiled
+    prefs = Path(args.prefs).read_text(encoding="utf-8") if args.prefs else None
+    return is_compiled(task, Path(args.task).read_text(encoding="utf-8"), prefs_text=prefs)
+
+
+def property_progress(started: float):
+    """``show(done, total)``: a line on stderr every PROGRESS_EVERY seconds, so that a
+    task of thousands of properties is never silent for minutes."""
+    shown = [started]
+
+    def show(done: int, total: int) -> None:
+        now = time.perf_counter()
+        if now - shown[0] >= PROGRESS_EVERY:
+            shown[0] = now
+            print(f"testing: {done:,} of {total:,} properties ({now - started:.0f} s)",
+                  file=sys.stderr, flush=True)
+    return show
 
 
 def report_lines(model, report, path: str, elapsed: float) -> list[str]:

@@ -344,13 +344,27 @@ def _rewards(spec, typer, diag):
 
 def _constraints(spec, prefs, typer: Typer, diag) -> list[ir.Constraint]:
     entries = list(spec.constraints or []) + list(getattr(prefs, "constraints", None) or [])
-    out = []
+    out, named = [], {}
     for i, c in enumerate(entries):
         try:
+            _name_once(i, c, named)
             out.append(_constraint(i, c, typer))
         except TaskError as err:
             diag.error(err)
     return out
+
+
+def _name_once(i: int, c, named: dict) -> None:
+    """A constraint's name says which one a message, a plan's summary or a trial's
+    record means, so two constraints (of the task and its preferences) never share one.
+    ``named``: name -> (index, span) of the first constraint with it."""
+    if c.name is None:
+        return
+    here = text.span_of(c.name, c.span)
+    first, where = named.setdefault(str(c.name), (i, here))
+    if first != i:
+        raise ConstraintError(f"two constraints are named '{c.name}': here and at {where}",
+                              here, "give each constraint a name of its own")
 
 
 def _constraint(i, c, typer: Typer) -> ir.Constraint:

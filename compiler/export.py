@@ -1,6 +1,7 @@
 """Flat export: enumerate a small task's reachable states and write Cassandra's .pomdp.
 
->>> from ipu.compiler.export import enumerate_model, write_pomdp
+>>> from ipu.app.exports import write_pomdp
+>>> from ipu.compiler.export import enumerate_model
 >>> flat = enumerate_model(task)                   # task: a checked TaskIR
 >>> write_pomdp(flat, "tiger.pomdp")
 
@@ -24,9 +25,7 @@ cannot say is translated as follows (and written into the file's header):
 from __future__ import annotations
 
 import math
-import os
 import re
-import tempfile
 from collections import deque
 from dataclasses import dataclass, fields, is_dataclass
 
@@ -507,25 +506,9 @@ def pomdp_text(flat: FlatModel) -> str:
     return "\n".join(out) + "\n"
 
 
-def write_pomdp(flat: FlatModel, path) -> None:
-    """Write the .pomdp file atomically (a temporary file in the same folder, renamed)."""
-    path = os.fspath(path)
-    fd, tmp = tempfile.mkstemp(prefix=".ipu-export-", suffix=".pomdp",
-                               dir=os.path.dirname(os.path.abspath(path)))
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(pomdp_text(flat))
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def read_pomdp(path) -> FlatModel:
-    """Read a .pomdp file: what write_pomdp writes, and the classic hand-written ones."""
+    """Read a .pomdp file: what ipu.app.exports.write_pomdp writes, and the classic
+    hand-written ones."""
     with open(path, encoding="utf-8") as f:
         return parse_pomdp(f.read())
 

@@ -24,6 +24,12 @@ from .types import FLOAT, INT
 
 FACTS = ("tower_level", "left_edge", "fell_from")
 MAX_COMBINATIONS = 256        # hidden-value combinations tried per body at check time
+# What a physical world can simulate or a robot hold: beyond these, metres overflow in
+# the physics (a unit of 1e308) or vanish below its tolerances (a unit of 1e-300).
+UNIT_RANGE = (1e-4, 10.0)     # metres per length unit
+MAX_FRICTION = 100.0
+BODY_METRES = (1e-4, 100.0)   # a body's width and height, m
+MAX_MASS = 10_000.0           # kg of a shell or a point mass
 
 
 def declare_world(spec, typer: Typer, actions: dict, diag: Diagnostics) -> ir.WorldBinding | None:
@@ -32,8 +38,10 @@ def declare_world(spec, typer: Typer, actions: dict, diag: Diagnostics) -> ir.Wo
     if world is None:
         return None
     span = world.span
-    unit = _constant(world.unit, typer, span, "the world's unit", diag, positive=True)
-    friction = _constant(world.friction, typer, span, "the world's friction", diag)
+    unit = _constant(world.unit, typer, span, "the world's unit", diag, positive=True,
+                     least=UNIT_RANGE[0], most=UNIT_RANGE[1])
+    friction = _constant(world.friction, typer, span, "the world's friction", diag,
+                         most=MAX_FRICTION)
     elasticity = _constant(world.elasticity, typer, span, "the world's elasticity", diag,
                            most=1.0)
     bodies, seen, failed = [], {}, False
@@ -59,11 +67,11 @@ def declare_world(spec, typer: Typer, actions: dict, diag: Diagnostics) -> ir.Wo
     if not failed:                 # else the failed type would be reported again here
         _check_motion_targets(binding, diag)
     for b in bodies:
-        _check_values(b, typer, diag)
+        _check_values(b, typer, diag, unit or 0.05)
     return binding
 
 
-def _constant(value, typer, span, what, diag, positive=False, most=None):
+def _constant(value, typer, span, what, diag, positive=False, least=None, most=None):
     if value is None:
         return None
     try:
@@ -73,13 +81,18 @@ def _constant(value, typer, span, what, diag, positive=False, most=None):
         diag.error(err)
         return None
     low_ok = v > 0 if positive else v >= 0
+    if least is not None:
+        low_ok = low_ok and v >= least
     if not math.isfinite(v) or not low_ok or (most is not None and v > most):
-        bound = ("a positive number" if positive else f"a number in 0..{most:g}" if most
-                 else "a number, 0 or more")
+        bound = ("a positive number" if positive and not v > 0
+                 else f"a number in {least:g}..{most:g}" if least is not None
+                 else f"a number in 0..{most:g}" if most is not None
+                 else "a positive number" if positive else "a number, 0 or more")
+        hint = ("the unit is metres per length unit, e.g. 0.05" if positive else
+                f"friction is a coefficient: 0.6 for cardboard on cardboard"
+                if "friction" in what else None)
         diag.error(DomainError(f"{what} must be {bound}, not {v:g}",
-                               text.span_of(value, span),
-                               "the unit is metres per length unit, e.g. 0.05"
-                               if positive else None))
+                               text.span_of(value, span), hint))
         return None
     return v
 
@@ -143,9 +156,10 @@ def _reads(mapping, type_name, typer: Typer, ctx: Ctx, facts, where):
     return tuple(out)
 
 
-def _check_values(b: ir.BodyBinding, typer: Typer, diag) -> None:
+def _check_values(b: ir.BodyBinding, typer: Typer, diag, unit: float) -> None:
     """Evaluate sizes and masses for every body and every hidden value it may take, so
-    that a zero width or a negative mass is found now, at its line, not in physics."""
+    that a zero width, a negative mass or a body no world can hold (``unit`` metres per
+    length unit) is found now, at its line, not in physics."""
     sym = typer.sym
     for o in sym.objects_of(b.type_name):
         decl = sym.objects[o]
@@ -153,7 +167,7 @@ def _check_values(b: ir.BodyBinding, typer: Typer, diag) -> None:
             try:
                 if b.cond is not None and not evaluate(b.cond, env):
                     break
-                _check_one(b, decl.name, env)
+                _check_one(b, decl.name, env, unit)
             except TaskError as err:
                 diag.error(err)
                 return
@@ -162,7 +176,7 @@ def _check_values(b: ir.BodyBinding, typer: Typer, diag) -> None:
                 return
 
 
-def _check_one(b: ir.BodyBinding, name: str, env: Env) -> None:
+def _check_one(b: ir.BodyBinding, name: str, env: Env, unit: float) -> None:
     values = {}
     for key in ("width", "height", "shell_mass", "point_mass"):
         expr = getattr(b, key)
@@ -174,6 +188,7 @@ def _check_one(b: ir.BodyBinding, name: str, env: Env) -> None:
             raise DomainError(f"body {name}: its {key.replace('_', ' ')} is {v:g}, "
                               f"which must be {need}", expr.span,
                               "a body needs a positive size and no negative mass")
+        _check_physical(key, v, name, expr, unit)
     if values["shell_mass"] + values["point_mass"] <= 0:
         raise DomainError(f"body {name} has no mass (shell_mass and point_mass are both 0)",
                           b.point_mass.span, "give the body a shell mass or a point mass")
@@ -186,6 +201,21 @@ def _check_one(b: ir.BodyBinding, name: str, env: Env) -> None:
                                   f"(0..{values[size]:g})", expr.span,
                                   f"{key} is measured from the body's "
                                   f"{'left edge' if key == 'point_x' else 'bottom'}")
+
+
+def _check_physical(key: str, v: float, name: str, expr, unit: float) -> None:
+    """A size (in units) or mass a physical world can hold."""
+    what = key.replace("_", " ")
+    if key in ("width", "height"):
+        low, high = BODY_METRES
+        if not low <= v * unit <= high:
+            raise DomainError(f"body {name}: its {what} is {v:g} units, {v * unit:g} m at "
+                              f"the world's unit of {unit:g} m, outside {low:g}..{high:g} m",
+                              expr.span, "a body of the world is between a tenth of a "
+                              "millimetre and 100 m; check the size and world.unit")
+    elif v > MAX_MASS:
+        raise DomainError(f"body {name}: its {what} is {v:g} kg, over {MAX_MASS:g} kg",
+                          expr.span, "masses are in kilograms")
 
 
 def _object_envs(decl: ir.ObjectDecl, sym, var: ir.Var):

@@ -12,6 +12,12 @@ an imported definition is reported there. A library may import others; a cycle, 
 missing file, a name the library does not define and a name defined twice are errors
 that name both places. ``resolve_imports`` returns the texts it read, which the task
 hash covers.
+
+An import stays in the importing file's folder or a folder below it (after symbolic
+links are followed): an absolute path, ``../`` or a link that leads elsewhere is refused
+at its ``from:``, unless it lands under ``import_root`` (``--allow-import-outside``).
+A file is read as a library only when it has a version key (``ipu-lib:`` or ``ipu:``),
+so that no message ever quotes a line of another kind of file.
 """
 
 from __future__ import annotations
@@ -20,16 +26,18 @@ import os
 from pathlib import Path
 
 from .errors import SchemaError, shown
-from .yamlpos import LocDict, LocList, load_yaml
+from .yamlpos import LocDict, LocList, load_yaml, looks_like_ipu_file
 
 SECTIONS = ("enums", "types", "derived")
 LIBRARY_KEYS = {"ipu-lib", "doc", "imports", *SECTIONS}
 MAX_DEPTH = 16
 
 
-def resolve_imports(data, path: str, read_text, chain: tuple[str, ...] = ()) -> list:
+def resolve_imports(data, path: str, read_text, chain: tuple[str, ...] = (),
+                    import_root=None) -> list:
     """Merge the imports of ``data`` (the mapping of file ``path``) into it, in place.
-    ``read_text(path)`` reads a file. Returns [(path, text)] of every file imported,
+    ``read_text(path)`` reads a file; ``import_root``, when given, is a folder whose
+    files any import may also take. Returns [(path, text)] of every file imported,
     directly or not, in the order read."""
     if not isinstance(data, dict) or "imports" not in data:
         return []
@@ -46,12 +54,32 @@ def resolve_imports(data, path: str, read_text, chain: tuple[str, ...] = ()) -> 
         span = entries.item_spans[i] if isinstance(entries, LocList) else where
         source, names = _entry(entry, span)
         lib_path = os.path.normpath(here / str(source))
+        _confined(lib_path, source, here, import_root, getattr(source, "span", span))
         lib, text = _library(lib_path, source, read_text, chain)
         read.append((lib_path, text))
-        read += resolve_imports(lib, lib_path, read_text, chain)
+        read += resolve_imports(lib, lib_path, read_text, chain, import_root)
         for section, name, key, value in _chosen(lib, names, source):
             _merge(data, section, name, key, value, taken, getattr(source, "span", span))
     return read
+
+
+def _confined(lib_path: str, source, here: Path, import_root, span) -> None:
+    """Refuse an import that leaves the importing file's folder tree (``here``), after
+    symbolic links are followed, unless it lands under ``import_root``."""
+    try:
+        target = Path(lib_path).resolve()
+        roots = [here.resolve()] + ([Path(import_root).resolve()] if import_root else [])
+    except (OSError, RuntimeError, ValueError) as exc:       # a loop of symbolic links
+        raise SchemaError(f"cannot import {shown(str(source))}: {exc}", span,
+                          "the path is relative to the importing file") from None
+    if any(target.is_relative_to(root) for root in roots):
+        return
+    folder = shown(str(here)) if str(here) != "." else "the current folder"
+    hint = ("an import stays in the importing file's folder and the folders below it; "
+            "move the library there, or name a folder it may come from with "
+            "--allow-import-outside ROOT")
+    raise SchemaError(f"cannot import {shown(str(source))}: it is outside {folder}, the "
+                      "folder of the importing file", span, hint)
 
 
 def _entry(entry, span):
@@ -64,8 +92,15 @@ def _entry(entry, span):
         raise SchemaError(f"an import has 'from' and 'take', not '{shown(key)}'",
                           entry.key_spans.get(key, span))
     source, names = entry["from"], entry.get("take")
-    if not isinstance(source, str):
-        raise SchemaError("from: is the path of a file", entry.value_spans.get("from", span))
+    if not isinstance(source, str) or not source.strip():
+        raise SchemaError("from: is the path of a file", entry.value_spans.get("from", span),
+                          "e.g. from: lib/household.yaml")
+    control = next((c for c in source if ord(c) < 32 or ord(c) == 127), None)
+    if control is not None:
+        raise SchemaError(f"an import path cannot hold a control character "
+                          f"({shown(control)}): {shown(source)}",
+                          getattr(source, "span", entry.value_spans.get("from", span)),
+                          "write the path of a .yaml file, relative to the importing file")
     if names is not None and not (isinstance(names, list)
                                   and all(isinstance(n, str) for n in names)):
         raise SchemaError("take: is a list of names", entry.value_spans.get("take", span),
@@ -90,6 +125,9 @@ def _library(lib_path: str, source, read_text, chain):
         message = getattr(exc, "message", None) or str(exc)
         raise SchemaError(f"cannot import {shown(str(source))}: {message}", span,
                           "the path is relative to the importing file") from None
+    if not looks_like_ipu_file(text):           # not parsed, so no error quotes it
+        raise SchemaError(f"{shown(str(source))} is neither a library ('ipu-lib: 1') nor a "
+                          "task file", span, "a library file starts with 'ipu-lib: 1'")
     lib = load_yaml(text, lib_path)
     if not isinstance(lib, dict) or not ({"ipu-lib", "ipu"} & set(lib)):
         raise SchemaError(f"{shown(str(source))} is neither a library ('ipu-lib: 1') nor a "

@@ -500,7 +500,20 @@ class RewardSpec(Spec):
     """Added at every step (a state reward)."""
 
 
-class HoldsConstraint(Spec):
+class _NamedConstraint(Spec):
+    """A constraint's ``name:``, when written, is a name: an empty one (``name:`` or
+    ``name: null``) would make two unnamed constraints look alike in every message."""
+
+    @classmethod
+    def _prepare(cls, data: dict) -> dict:
+        if "name" in data and data["name"] is None:
+            raise problem("a constraint's name cannot be empty (null)",
+                          hint="write a name such as no_yellow_on_level_1, or leave 'name:' "
+                          "out (the constraint is then called 'constraint N')", key="name")
+        return super()._prepare(data)
+
+
+class HoldsConstraint(_NamedConstraint):
     """A condition on states that must hold in its scope."""
 
     name: Name | None = None
@@ -509,7 +522,7 @@ class HoldsConstraint(Spec):
     """always, end (terminal states) or a window such as 't in 2..5'."""
 
 
-class ForConstraint(Spec):
+class ForConstraint(_NamedConstraint):
     """The thesis form: all/exists objects of a type chosen by static properties."""
 
     name: Name | None = None
@@ -757,20 +770,23 @@ for _model in (IfEffect, EveryEffect, Branch, OneOfEffect):
 # --- loading ------------------------------------------------------------------------
 
 
-def load_task_text(text: str, filename: str = "<task>") -> TaskSpec:
-    """Validate task-file text, its imports merged in (paths relative to ``filename``);
-    raises ``DslError`` (or ``TaskErrors``)."""
+def load_task_text(text: str, filename: str = "<task>",
+                   import_root: str | Path | None = None) -> TaskSpec:
+    """Validate task-file text, its imports merged in (paths relative to ``filename``,
+    each in the importing file's folder tree or under ``import_root``); raises
+    ``DslError`` (or ``TaskErrors``)."""
     from .imports import resolve_imports
     data = load_yaml(text, filename)
-    imported = resolve_imports(data, filename, _read)
+    imported = resolve_imports(data, filename, _read, import_root=import_root)
     spec = _validate(TaskSpec, data, "task file")
     spec._imported = tuple(imported)
     return spec
 
 
-def load_task_file(path: str | Path) -> TaskSpec:
-    """Read and validate a task file."""
-    return load_task_text(_read(path), str(path))
+def load_task_file(path: str | Path, import_root: str | Path | None = None) -> TaskSpec:
+    """Read and validate a task file; ``import_root``: a folder its imports may also
+    come from (``--allow-import-outside``), besides the file's own folder tree."""
+    return load_task_text(_read(path), str(path), import_root)
 
 
 def load_prefs_text(text: str, filename: str = "<prefs>") -> PrefsSpec:

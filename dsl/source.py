@@ -51,3 +51,14 @@ class Origin:
         line, col = self.locate(start)
         end_line, end_col = self.locate(max(end, start + 1) - 1)
         return Span(self.file, line, col, end_line, end_col + 1)
+
+
+# Text that is not in a file but that errors point into, such as the -p options of a
+# command line or the parameters recorded in a policy file: name -> text. Whoever
+# renders an error's excerpt looks here before it opens a file.
+TEXTS: dict[str, str] = {}
+
+
+def remember_text(name: str, text: str) -> None:
+    """Keep ``text`` as the source that spans with file ``name`` point into."""
+    TEXTS[name] = text

@@ -129,6 +129,18 @@ MAX_TEXT_CHARS = 1_000_000
 MAX_SCALAR_CHARS = 20_000
 
 
+# The key every ipu file has (task, library and preference files): at the start of a
+# line, perhaps quoted, perhaps in a flow mapping `{ipu: 1, ...}`.
+_IPU_KEY = re.compile(r"""^\ufeff?[ {]*["']?(ipu|ipu-lib|ipu-prefs)["']?[ ]*:""", re.M)
+
+
+def looks_like_ipu_file(text: str) -> bool:
+    """Whether ``text`` can be an ipu task, library or preference file: it has one of
+    their version keys. A file without one (``/etc/passwd``, a process environment) is
+    not read as YAML by an import, and no error message quotes a line of it."""
+    return _IPU_KEY.search(text) is not None
+
+
 def load_yaml(text: str, filename: str) -> LocDict:
     """Read one YAML mapping with positions; any problem becomes a ``YamlError``."""
     if len(text) > MAX_TEXT_CHARS:

@@ -36,8 +36,6 @@ the model's prediction differ.
 from __future__ import annotations
 
 import argparse
-import contextlib
-import io
 import itertools
 import json
 import math
@@ -72,14 +70,13 @@ def policy_name(level: int, shell: float) -> str:
 
 
 def _cli_json(argv: list[str]) -> dict:
-    """`ipu ARGV --json` in this process; its JSON object."""
-    from ipu.cli.main import main
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        rc = main(argv)
-    if rc != 0:
-        raise RuntimeError(f"ipu {' '.join(argv)} failed ({rc}): {err.getvalue()}")
-    return json.loads(out.getvalue())
+    """`ipu ARGV --json`, run as a user runs it; its JSON object."""
+    import subprocess
+    done = subprocess.run([sys.executable, "-m", "ipu.cli.main", *argv], capture_output=True,
+                          text=True, cwd=ROOT)
+    if done.returncode != 0:
+        raise RuntimeError(f"ipu {' '.join(argv)} failed ({done.returncode}): {done.stderr}")
+    return json.loads(done.stdout)
 
 
 def run_condition(level: int, shell: float, trials: int, episodes: int, seed: int,
@@ -153,21 +150,18 @@ class Recorder:
 
 
 def physics_trials(policy: str, level: int, trials: int, seed: int):
-    from ipu.cli import run_cmd
-    from ipu.cli.plan_cmd import load_policy_model
+    from ipu.app.policies import load_policy_model, replan_settings
+    from ipu.app.worlds import make_world, true_state
     from ipu.runtime.execute import ModelWorld, TruthfulUser, execute
-    from ipu.runtime.pgi import PGISettings
 
     doc, graph, model = load_policy_model(policy)
-    settings = run_cmd._replan_settings(doc, PGISettings)
+    settings = replan_settings(doc)
     names = list(model.layout.names)
     unknown = [s for s in model.hidden_slots if not _known_slot(model, s)]
 
     def one(trial_seed: int, hidden: str = ""):
-        state = run_cmd.true_state(model, hidden, trial_seed)
-        world = Recorder(run_cmd.make_world(argparse.Namespace(world="pymunk",
-                                                                 seed=trial_seed),
-                                            model, state))
+        state = true_state(model, hidden, trial_seed)
+        world = Recorder(make_world("pymunk", model, state, trial_seed))
         trial = execute(model, graph, world, TruthfulUser(), settings, trial_seed)
         twin = execute(model, graph, ModelWorld(model, state, trial_seed), TruthfulUser(),
                        settings, trial_seed)
@@ -203,7 +197,7 @@ def _domain(model, slot: int) -> int:
 
 
 def record(model, names, level, state, world, trial, twin, seed) -> dict:
-    from ipu.cli.run_cmd import observation_totals
+    from ipu.app.trials import observation_totals
     hidden = {names[s].split(".")[0]: int(state[s]) for s in model.hidden_slots}
     final = world.world.state
     levels_state = {n.split(".")[0]: int(final[i]) for i, n in enumerate(names)

@@ -10,7 +10,7 @@ with the project's own ``ipu.runtime.agreement.random_states`` (random legal wal
 to 8 placements from the prior, the defaults of ``ipu agreement``), duplicates removed
 (a *tower* is a state without its step counter), and every legal ``place`` action in
 every tower is taken once in the model and once in a pymunk world built from the same
-state with ``ipu.runtime.agreement.measure`` and ``ipu.cli.pymunk_world.arm_factory``:
+state with ``ipu.runtime.agreement.measure`` and ``ipu.app.pymunk_world.arm_factory``:
 exactly what ``ipu agreement TASK -p ... --actions place`` does. The same towers are used
 for all three shell masses (the model does not depend on them), so the columns pair up.
 
@@ -55,7 +55,6 @@ import math
 import multiprocessing as mp
 import sys
 import time
-from argparse import Namespace
 from collections import Counter
 from fractions import Fraction as F
 from itertools import product
@@ -104,11 +103,9 @@ _MODELS: dict = {}                      # (setting, shell) -> (task IR, model); 
 
 def load(params: list[str], shell: str):
     """Task IR and model, loaded and compiled as `ipu agreement` does."""
-    from ipu.cli.commands import compile_checked, load_checked
-    args = Namespace(task=str(TASK), params=[*params, f"shell_mass={shell}"], prefs=None,
-                     max_actions=100_000)
-    _, task = load_checked(args)
-    return task, compile_checked(args, task)
+    from ipu.app.tasks import compile_checked, load_checked
+    _, task = load_checked(str(TASK), [*params, f"shell_mass={shell}"])
+    return task, compile_checked(task, str(TASK))
 
 
 def towers(model, draws: int, seed: int):
@@ -309,7 +306,7 @@ def stands(task, wmap, make_arm, state) -> bool:
 
 def run_job(job):
     """One chunk of towers of one setting × shell mass: measure, then explain each case."""
-    from ipu.cli.pymunk_world import arm_factory
+    from ipu.app.pymunk_world import arm_factory
     from ipu.compiler.world_state import WorldMap
     from ipu.hardware import ArmError
     from ipu.runtime.agreement import measure
@@ -470,7 +467,7 @@ def picture(setting: str, shell: str, state, action: int, seed: int, path: Path,
     """Before, the moment the arm lets go, three moments of the fall, settled (before the
     fallen boxes are put back) and the read-back: one run of the same PhysicalWorld and
     arm_factory that `ipu agreement` uses, with the physics steps watched, not changed."""
-    from ipu.cli.pymunk_world import arm_factory
+    from ipu.app.pymunk_world import arm_factory
     from ipu.hardware import draw, save
     from ipu.runtime.physical import PhysicalWorld
     task, model = _MODELS[(setting, shell)]

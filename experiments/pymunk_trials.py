@@ -15,7 +15,7 @@ import argparse
 import json
 import math
 
-from ipu.cli.pymunk_world import arm_factory
+from ipu.app.pymunk_world import arm_factory
 from ipu.compiler import check_task, compile_task
 from ipu.compiler.check import CheckOptions
 from ipu.dsl import load_task_file

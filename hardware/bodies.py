@@ -21,6 +21,11 @@ MOMENT_FLOOR = 0.1
 
 STORAGE_LEVEL = -1
 
+# Contact-solver passes one settling or lowering may take (its physics steps times
+# `iterations`): the defaults take about 40,000; a bound keeps a scene from asking for a
+# put that never finishes (iterations 10**8 would hold the world for days).
+MAX_SOLVER_WORK = 4_000_000
+
 
 def _require_finite(obj, names: tuple[str, ...]) -> None:
     for name in names:
@@ -155,6 +160,17 @@ class WorldSettings:
         if isinstance(self.iterations, bool) or not isinstance(self.iterations, int) \
                 or self.iterations < 1:
             raise ValueError(f"iterations must be a positive int, got {self.iterations!r}")
+        if self.solver_work > MAX_SOLVER_WORK:
+            raise ValueError(f"these settings ask for {self.solver_work:.3g} contact-solver "
+                             f"passes in one settling or lowering, over the "
+                             f"{MAX_SOLVER_WORK:,} a command may take (fewer iterations, a "
+                             "shorter settle_budget or a longer dt)")
+
+    @property
+    def solver_work(self) -> float:
+        """Contact-solver passes of the longest settling or lowering these settings allow."""
+        steps = max(self.settle_budget, self.approach_gap / self.lower_speed) / self.dt
+        return steps * self.iterations
 
 
 def rectangle_corners(x: float, y: float, angle: float, width: float,

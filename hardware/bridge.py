@@ -23,23 +23,27 @@ from .arm import SimArm
 from .errors import ArmError
 from .faults import MAX_DELAY, Faults
 from .payloads import pose_payload, result_payload, scene_from
-from .protocol import MOTIONS, VERSION, ProtocolError
+from .protocol import MOTIONS, VERSION, ProtocolError, encode
 from .world import BoxWorld
 from .wire import Channel, LinkDown
 
 RECORD_SIZE = 4096            # answered ids kept for resends
 HELLO_TIMEOUT = 5.0           # s a new connection has to say hello
+MAX_CONNECTIONS = 32          # clients served at once; more are answered "busy" and closed
 
 
 class FakeBridge:
     def __init__(self, host: str = "127.0.0.1", port: int = 0, faults: Faults | None = None,
                  token: str | None = None, heartbeat: float = 0.5,
-                 name: str = "ipu fake bridge", capabilities: tuple = ("scene",)):
+                 name: str = "ipu fake bridge", capabilities: tuple = ("scene",),
+                 max_connections: int = MAX_CONNECTIONS):
         """``capabilities=()`` makes it pass for a real robot: the client then does not
         lay out the world (whoever starts the bridge sends the scene)."""
         self.host, self.port, self.faults = host, port, faults or Faults()
         self.capabilities = list(capabilities)
         self.token, self.heartbeat, self.name = token, heartbeat, name
+        self.max_connections = max_connections
+        self._serving = 0                      # connections with a thread of their own
         self.arm: SimArm | None = None
         self.executed: list[tuple[str, str, str | None]] = []   # (id, command, body), once each
         self.received = 0                                       # command messages, resends too
@@ -96,6 +100,12 @@ class FakeBridge:
             if self.faults.refuse == -1 or self._refused < self.faults.refuse:
                 self._refused += 1
                 conn.close()
+                continue
+            with self._lock:
+                full = self._serving >= self.max_connections
+                self._serving += not full
+            if full:
+                _turn_away(conn, self.max_connections)
                 continue
             threading.Thread(target=self._serve, args=(conn,), name="ipu-bridge-link",
                              daemon=True).start()
@@ -159,6 +169,7 @@ class FakeBridge:
             channel.close()
             with self._lock:
                 self._channels.discard(channel)
+                self._serving -= 1
 
     def _greet(self, channel: Channel) -> float | None:
         """The client's heartbeat interval after a good hello; None when refused."""
@@ -286,10 +297,22 @@ class FakeBridge:
         try:
             bodies, placements, settings = scene_from(payload)
             self.arm = SimArm(BoxWorld(bodies, placements, settings))
-        except (ValueError, TypeError) as exc:
-            return _error(cid, "bad_scene", str(exc))
+        except Exception as exc:     # noqa: BLE001 - any scene the world cannot be is bad
+            return _error(cid, "bad_scene", f"{exc}"[:300] or type(exc).__name__)
         self.executed.append((cid, "scene", None))
         return _result(cid, "scene", None, self.arm.poses())
+
+
+def _turn_away(conn: socket.socket, limit: int) -> None:
+    """Tell a client over the limit why it is refused, without waiting on it."""
+    try:
+        conn.settimeout(0.5)
+        conn.sendall(encode({"type": "error", "id": None, "code": "busy",
+                             "message": f"this bridge serves {limit} clients at once"}))
+    except OSError:
+        pass
+    finally:
+        conn.close()
 
 
 def _error(cid: str, code: str, message: str) -> dict:

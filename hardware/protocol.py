@@ -17,33 +17,74 @@ import json
 import math
 
 from .errors import ArmError
+from .strict_json import loads
 
 VERSION = 1
 MAX_LINE = 64 * 1024               # bytes of one message, newline excluded
 MAX_ID = 128                       # characters of a command id
+MAX_DEPTH = 32                     # nesting of a message (the protocol's own needs 4)
+
+# Bounds of the numbers on the link, so that a number from the other side is refused by
+# the protocol before any arithmetic meets it (a pose at x = 1e308 is finite, but turning
+# it into a grid position overflows). Each is far beyond any robot's world.
+MAX_METRES = 1000.0                # |x|, |y| and sizes, m
+MAX_KG = 10_000.0                  # masses, kg
+MAX_LEVEL = 10_000                 # tower levels
+MAX_SIM_TIME = 1e6                 # s a command's simulation may report
+HEARTBEAT = (0.01, 60.0)           # s between heartbeats, as a hello may ask
+MAX_ITERATIONS = 1000              # contact solver passes per physics step
 
 COMMANDS = ("pick", "put", "store", "home", "poses", "scene")
 MOTIONS = ("pick", "put", "store", "home")
 
+
+
+def number(low: float, high: float) -> tuple:
+    """A finite number in low..high."""
+    return ("range", ("number", low, high))
+
+
+def integer(low: int, high: int) -> tuple:
+    """An integer in low..high."""
+    return ("range", ("integer", low, high))
+
+
+METRES = number(-MAX_METRES, MAX_METRES)
+SIZE = number(0.0, MAX_METRES)
+LEVEL = integer(-1, MAX_LEVEL)
+
 # Field types: "string", "number" (finite), "integer", "boolean", "id", or
-# ("nullable", t), ("enum", values), ("array", t), ("map", t) (an object from names to t),
+# ("range", (kind, low, high)) (a number or integer in low..high), ("nullable", t),
+# ("enum", values), ("array", t), ("map", t) (an object from names to t),
 # ("record", name). A field is (type, required).
 RECORDS: dict[str, dict[str, tuple]] = {
-    "pose": {"x": ("number", True), "y": ("number", True), "angle": ("number", True),
-             "level": ("integer", True), "stored": ("boolean", True),
-             "width": ("number", True), "height": ("number", True),
+    "pose": {"x": (METRES, True), "y": (METRES, True),
+             "angle": (number(-math.tau, math.tau), True),
+             "level": (LEVEL, True), "stored": ("boolean", True),
+             "width": (SIZE, True), "height": (SIZE, True),
              "held": ("boolean", False)},
-    "body": {"name": ("string", True), "width": ("number", True), "height": ("number", True),
-             "shell_mass": ("number", True), "point_mass": ("number", True),
-             "point_x": ("number", True), "point_y": ("number", True),
+    "body": {"name": ("string", True), "width": (SIZE, True), "height": (SIZE, True),
+             "shell_mass": (number(0.0, MAX_KG), True),
+             "point_mass": (number(0.0, MAX_KG), True),
+             "point_x": (SIZE, True), "point_y": (SIZE, True),
              "fixed": ("boolean", False)},
-    "placement": {"name": ("string", True), "level": ("integer", True),
-                  "x": ("number", False)},
-    "settings": {**{name: ("number", False) for name in (
-        "gravity", "friction", "elasticity", "dt", "rest_speed", "rest_spin", "hold_time",
-        "settle_budget", "storage_x", "storage_gap", "level_tolerance", "upright_tolerance",
-        "lower_speed", "approach_gap", "carry_height")},
-        "reach": (("array", "number"), False), "iterations": ("integer", False)},
+    "placement": {"name": ("string", True), "level": (LEVEL, True),
+                  "x": (METRES, False)},
+    "settings": {"gravity": (number(-1000.0, 1000.0), False),
+                 "friction": (number(0.0, 100.0), False),
+                 "elasticity": (number(0.0, 1.0), False),
+                 "dt": (number(1e-5, 0.1), False),
+                 "rest_speed": (number(0.0, 100.0), False),
+                 "rest_spin": (number(0.0, 100.0), False),
+                 "hold_time": (number(0.0, 60.0), False),
+                 "settle_budget": (number(0.0, 600.0), False),
+                 **{name: (METRES, False) for name in (
+                     "storage_x", "storage_gap", "approach_gap", "carry_height")},
+                 "level_tolerance": (number(0.0, 1.0), False),
+                 "upright_tolerance": (number(0.0, math.pi), False),
+                 "lower_speed": (number(1e-4, 100.0), False),
+                 "reach": (("array", METRES), False),
+                 "iterations": (integer(1, MAX_ITERATIONS), False)},
     "scene": {"bodies": (("array", ("record", "body")), True),
               "placements": (("array", ("record", "placement")), False),
               "settings": (("record", "settings"), False)},
@@ -53,18 +94,19 @@ MESSAGES: dict[str, dict[str, tuple]] = {
     # client -> bridge first; the bridge answers with its own hello
     "hello": {"protocol": ("integer", True), "token": (("nullable", "string"), False),
               "client": ("string", False), "bridge": ("string", False),
-              "boot": ("string", False), "heartbeat": ("number", False),
+              "boot": ("string", False), "heartbeat": (number(*HEARTBEAT), False),
               "capabilities": (("array", "string"), False)},
     "command": {"id": ("id", True), "command": (("enum", COMMANDS), True),
-                "body": ("string", False), "x": ("number", False),
+                "body": ("string", False), "x": (METRES, False),
                 "scene": (("record", "scene"), False)},
     "ack": {"id": ("id", True)},
     "result": {"id": ("id", True), "command": (("enum", COMMANDS), True),
                "body": (("nullable", "string"), False),
                "poses": (("map", ("record", "pose")), True),
-               "fell": (("map", "integer"), False),
+               "fell": (("map", LEVEL), False),
                "brushed": (("array", "string"), False),
-               "at_rest": ("boolean", False), "sim_time": ("number", False),
+               "at_rest": ("boolean", False),
+               "sim_time": (number(0.0, MAX_SIM_TIME), False),
                "replayed": ("boolean", False)},
     "error": {"id": (("nullable", "id"), False), "code": ("string", True),
               "message": ("string", True), "replayed": ("boolean", False)},
@@ -76,7 +118,7 @@ MESSAGES: dict[str, dict[str, tuple]] = {
 # not_found, not_movable, not_held (hardware/errors.py); the link's:
 PROTOCOL_CODES = ("line_too_long", "not_json", "bad_message", "unknown_type",
                   "unknown_field", "bad_field", "version", "token", "no_scene",
-                  "bad_scene", "unsupported")
+                  "bad_scene", "unsupported", "busy")
 
 
 class ProtocolError(ArmError):
@@ -86,9 +128,21 @@ class ProtocolError(ArmError):
 
 
 class LinkError(ArmError):
-    """The link to the robot is gone and could not be restored within its budget."""
+    """The link to the robot is gone and could not be restored within its budget, or the
+    bridge refused it; ``hint`` says what to do about it."""
 
     code = "link"
+
+    def __init__(self, message: str, hint: str | None = None, code: str | None = None):
+        super().__init__(message, code=code)
+        self.hint = hint
+
+
+class BadAnswer(LinkError):
+    """The bridge kept answering a command with messages that break the protocol, or
+    with the answer to another command: what it says cannot be believed."""
+
+    code = "bad_answer"
 
 
 def encode(message: dict) -> bytes:
@@ -105,7 +159,7 @@ def decode(line: bytes) -> dict:
         raise ProtocolError(f"a line of {len(line)} bytes is over the {MAX_LINE}-byte "
                             "limit", code="line_too_long")
     try:
-        message = json.loads(line.decode("utf-8"), parse_constant=_no_constant)
+        message = loads(line.decode("utf-8"), MAX_DEPTH, parse_constant=_no_constant)
     except (UnicodeDecodeError, ValueError) as exc:
         raise ProtocolError(f"not a JSON line: {_short(exc)}", code="not_json") from None
     check(message)
@@ -139,7 +193,9 @@ def _check_fields(obj: dict, fields: dict, where: str, skip=()) -> None:
 def _check_value(value, ty, where: str) -> None:
     if isinstance(ty, tuple):
         kind, arg = ty
-        if kind == "nullable":
+        if kind == "range":
+            _check_range(value, *arg, where)
+        elif kind == "nullable":
             if value is not None:
                 _check_value(value, arg, where)
         elif kind == "enum":
@@ -172,6 +228,12 @@ def _check_value(value, ty, where: str) -> None:
         _expect(isinstance(value, str), where, "a string")
 
 
+def _check_range(value, kind: str, low, high, where: str) -> None:
+    _check_value(value, kind, where)
+    _expect(low <= value <= high, where, f"{'a number' if kind == 'number' else 'an integer'}"
+            f" in {low:g}..{high:g}")
+
+
 def _expect(ok: bool, where: str, what: str) -> None:
     if not ok:
         raise ProtocolError(f"{where} must be {what}", code="bad_field")
@@ -182,8 +244,16 @@ def _no_constant(name: str):
 
 
 def _short(value, limit: int = 80) -> str:
-    text = str(value)
-    return text if len(text) <= limit else text[:limit] + "..."
+    return printable(str(value), limit)
+
+
+def printable(text: str, limit: int = 300) -> str:
+    """Text from the other side made safe to print: control characters (an ESC that
+    would drive the terminal) escaped, at most ``limit`` characters kept."""
+    text = text if len(text) <= limit else text[:limit] + "..."
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
 # ---- the same table as a JSON Schema -------------------------------------------------
@@ -199,7 +269,8 @@ def json_schema() -> dict:
         branches.append(branch)
     return {"$schema": "https://json-schema.org/draft/2020-12/schema",
             "title": f"ipu robot link, protocol {VERSION}",
-            "description": f"One message per line, at most {MAX_LINE} bytes.",
+            "description": f"One message per line, at most {MAX_LINE} bytes, nested at "
+                           f"most {MAX_DEPTH} levels deep.",
             "oneOf": branches, "$defs": defs}
 
 
@@ -213,6 +284,9 @@ def _object(fields: dict) -> dict:
 def _schema_of(ty) -> dict:
     if isinstance(ty, tuple):
         kind, arg = ty
+        if kind == "range":
+            base, low, high = arg
+            return {"type": base, "minimum": low, "maximum": high}
         if kind == "nullable":
             return {"anyOf": [_schema_of(arg), {"type": "null"}]}
         if kind == "enum":

@@ -24,11 +24,15 @@ from .arm import ArmResult
 from .bodies import BodySpec, Placement, Pose, WorldSettings
 from .errors import ArmError, Collision, NotFound, NotHeld, NotMovable, Unreachable
 from .payloads import poses_from, result_from, scene_payload
-from .protocol import PROTOCOL_CODES, VERSION, LinkError, ProtocolError, encode
+from .protocol import (PROTOCOL_CODES, VERSION, BadAnswer, LinkError, ProtocolError, encode,
+                       printable)
 from .wire import Channel, LinkDown
 
 ARM_ERRORS = {cls.code: cls for cls in (Unreachable, Collision, NotFound, NotMovable, NotHeld)}
 IDEMPOTENT = ("poses", "home", "scene")     # safe to send again after a bridge restart
+WITH_BODY = ("pick", "put", "store")        # commands whose result names their body
+UNREACHABLE_HINT = ("is the bridge running and is this its address? `ipu bridge --port P` "
+                    "starts a simulated one")
 
 
 @dataclass(frozen=True)
@@ -89,10 +93,11 @@ class TcpArm:
         reply = self._call("scene", scene=scene_payload(bodies, placements, settings))
         return poses_from(reply["poses"])
 
-    def halt(self, timeout: float = 2.0) -> bool:
-        """After an interruption: one home command on a fresh connection, waited for at
-        most `timeout` seconds. True when the bridge confirmed it; never raises."""
-        self._drop("interrupted")
+    def halt(self, why: str = "interrupted", timeout: float = 2.0) -> bool:
+        """After an interruption (or answers that cannot be believed): one home command
+        on a fresh connection, waited for at most `timeout` seconds. True when the bridge
+        confirmed it; never raises."""
+        self._drop(why)
         command_id = f"{self._prefix}-{next(self._ids)}"
         try:
             channel = self._connect()
@@ -127,7 +132,7 @@ class TcpArm:
         message = {"type": "command", "id": f"{self._prefix}-{next(self._ids)}",
                    "command": command, **fields}
         line = encode(message)             # a command too long to send is refused here
-        sent, boot, last = False, self.boot, "no attempt"
+        sent, boot, last, garbled = False, self.boot, "no attempt", False
         for attempt in range(self.settings.attempts):
             try:
                 channel = self._channel or self._connect()
@@ -137,17 +142,26 @@ class TcpArm:
                 if sent:
                     self._event("resent", message["id"], command=command)
                 sent = True
-                return self._answer(channel, message["id"])
+                return self._answer(channel, message["id"], expect=message)
             except (LinkDown, _Silent) as exc:
-                last = str(exc)
+                last, garbled = str(exc), False
                 self._drop(f"{command}: {exc}")
             except ProtocolError as exc:       # a malformed answer; the id is resent
-                last = f"{exc.code}: {exc}"
+                last, garbled = f"{exc.code}: {exc}", True
                 self._event("malformed", message["id"], detail=str(exc))
+        if garbled:
+            raise BadAnswer(f"the robot bridge at {self._where} answered {command} "
+                            f"{self.settings.attempts} times with a message that breaks the "
+                            f"protocol (last: {last})", "the bridge (or something on the "
+                            "link) sends answers ipu cannot believe: check the bridge "
+                            "against docs/hardware.md")
         raise LinkError(f"the robot bridge at {self._where} did not answer {command} after "
-                        f"{self.settings.attempts} attempts (last: {last})")
+                        f"{self.settings.attempts} attempts (last: {last})", UNREACHABLE_HINT)
 
-    def _answer(self, channel: Channel, command_id: str, timeout: float | None = None) -> dict:
+    def _answer(self, channel: Channel, command_id: str, timeout: float | None = None,
+                expect: dict | None = None) -> dict:
+        """The answer to ``command_id``; ProtocolError for a result that answers another
+        command than ``expect`` (a replay of an old answer under a new id)."""
         timeout = self.settings.command_timeout if timeout is None else timeout
         deadline = time.monotonic() + timeout
         silence = self.bridge_heartbeat * self.settings.missed_heartbeats
@@ -161,6 +175,8 @@ class TcpArm:
             if reply is None or reply.get("id") != command_id:
                 continue                            # heartbeats, acks of old ids
             if reply["type"] == "result":
+                if expect is not None:
+                    _check_answers(reply, expect)
                 return reply
             if reply["type"] == "error":
                 raise _bridge_error(reply)
@@ -195,7 +211,7 @@ class TcpArm:
             self._channel = channel
             return channel
         raise LinkError(f"cannot reach the robot bridge at {self._where}: {last} "
-                        f"({s.reconnects} attempts)")
+                        f"({s.reconnects} attempts)", UNREACHABLE_HINT)
 
     def _hello(self, sock: socket.socket) -> Channel:
         channel = Channel(sock)
@@ -203,18 +219,26 @@ class TcpArm:
                       "client": self.client, "heartbeat": self.settings.heartbeat})
         deadline = time.monotonic() + self.settings.connect_timeout
         while time.monotonic() < deadline:
-            reply = channel.receive(deadline - time.monotonic())
+            try:
+                reply = channel.receive(deadline - time.monotonic())
+            except ProtocolError as exc:
+                channel.close()
+                raise LinkError(f"the robot bridge at {self._where} answered the hello with "
+                                f"a message that breaks the protocol: {exc.code}: {exc}",
+                                "the bridge does not speak protocol 1 as docs/hardware.md "
+                                "says ('The handshake'): fix the bridge") from None
             if reply is None:
                 break
             if reply["type"] == "error":
                 channel.close()
-                raise LinkError(f"the robot bridge at {self._where} refused the link: "
-                                f"{reply['code']}: {reply['message']}")
+                raise _refusal(reply, self._where)
             if reply["type"] == "hello":
                 if reply["protocol"] != VERSION:
                     channel.close()
                     raise LinkError(f"the robot bridge at {self._where} speaks protocol "
-                                    f"{reply['protocol']}, ipu speaks {VERSION}")
+                                    f"{reply['protocol']}, ipu speaks {VERSION}",
+                                    "use a bridge and an ipu that speak the same protocol "
+                                    "version (update the older one)")
                 self.boot = reply.get("boot", "")
                 self.capabilities = tuple(reply.get("capabilities", ()))
                 self.bridge_heartbeat = float(reply.get("heartbeat", self.bridge_heartbeat))
@@ -251,8 +275,28 @@ class _Silent(Exception):
     """The bridge did not answer in time (the link may still be up)."""
 
 
+def _check_answers(reply: dict, sent: dict) -> None:
+    """A result must answer the command sent: its command, and its body for a motion."""
+    got = (reply["command"], reply.get("body") if sent["command"] in WITH_BODY else None)
+    want = (sent["command"], sent.get("body") if sent["command"] in WITH_BODY else None)
+    if got != want:
+        raise ProtocolError(f"the answer to {' '.join(filter(None, want))} is a result of "
+                            f"{printable(' '.join(map(str, filter(None, got))), 80)}",
+                            code="bad_answer")
+
+
+def _refusal(reply: dict, where: str) -> LinkError:
+    """The bridge's error answer to the hello, with what to do about it."""
+    code, message = printable(reply["code"], 40), printable(reply["message"])
+    hints = {"token": "give the bridge's token with --token or $IPU_BRIDGE_TOKEN",
+             "version": "use a bridge and an ipu that speak the same protocol version",
+             "busy": "the bridge has as many clients as it takes; try again later"}
+    return LinkError(f"the robot bridge at {where} refused the link: {code}: {message}",
+                     hints.get(code, "the bridge's own message says why"))
+
+
 def _bridge_error(reply: dict) -> ArmError:
-    code, message = reply["code"], reply["message"]
+    code, message = printable(reply["code"], 40), printable(reply["message"])
     if code in ARM_ERRORS:
         return ARM_ERRORS[code](message)
     if code in PROTOCOL_CODES:          # the bridge refused the command itself: not resent

@@ -68,15 +68,13 @@ def physics_trials(model, graph, settings, seed: int, trials: int) -> dict:
     """The policy executed ``trials`` times in the task's pymunk world, each trial with
     its own seed, coins drawn from the prior and a truthful user, as
     ``ipu run POLICY --world pymunk --seed S`` does; replanning uses ``settings``."""
-    from argparse import Namespace
-
-    from ipu.cli.run_cmd import make_world, true_state
+    from ipu.app.worlds import make_world, true_state
     from ipu.runtime.execute import TruthfulUser, execute
     done = kept = surprises = replans = stopped = 0
     for k in range(trials):
         trial_seed = 1_000_003 * seed + k      # apart from other policies' trials
         state = true_state(model, "", trial_seed)
-        world = make_world(Namespace(world="pymunk", seed=trial_seed), model, state)
+        world = make_world("pymunk", model, state, trial_seed)
         keeps = []
         trial = execute(model, graph, world, TruthfulUser(), settings, trial_seed,
                         on_step=lambda record: keeps.append(
@@ -95,7 +93,7 @@ def agreement(model, draws: int, seed: int, walk: int, actions: tuple) -> dict:
     """How often the model predicts what the task's pymunk world does: every legal
     action of ``actions`` in the distinct states of ``draws`` random legal walks, as
     ``ipu agreement TASK --states DRAWS --walk WALK --seed SEED`` measures it."""
-    from ipu.cli.pymunk_world import arm_factory
+    from ipu.app.pymunk_world import arm_factory
     from ipu.hardware import ArmError
     from ipu.runtime.agreement import distinct, measure, random_states
     schemas = set(actions) or None
@@ -125,7 +123,7 @@ def _exact(model, started) -> dict:
 @functools.lru_cache(maxsize=8)
 def _model(task_path: str, prefs_path: str | None, params: tuple):
     """The compiled task of a setting, kept for the process's next jobs."""
-    from ipu.cli.commands import param_overrides
+    from ipu.app.tasks import param_overrides
     from ipu.compiler import compile_file
 
     from .spec import task_params

@@ -8,6 +8,7 @@ from collections import defaultdict
 import numpy as np
 
 from .planner import planner_for
+from .reach import periods_for
 from .rng import uniform
 
 
@@ -15,12 +16,22 @@ def hidden_slots(model) -> list[int]:
     return list(getattr(model, "hidden_slots", []))
 
 
+# The statistics of a periodic graph follow the particles round the graph as long as
+# the discount weighs (as its reach is measured), but keep at most this many node visits
+# per layer: they are for the picture, and the forward pass stores every visit.
+MAX_VISITS = 200_000
+
+
 def node_statistics(model, graph, S0, seed: int) -> dict:
+    """Per (layer, node) the particles' hidden marginals, the observations that follow
+    the node's action and the share that ends there. Every period of a periodic graph
+    counts (an HSVI controller is one layer: its nodes after the first are all reached
+    in later periods)."""
     k = model.kernels
-    periods = 1
+    periods = _periods(model, graph, S0.shape[0])
     states, node, weight, count = planner_for(model).forward(
-        S0, np.full(S0.shape[0], 1.0 / S0.shape[0]), graph.action, graph.next, graph.periodic, periods, float(model.discount), seed,
-        model.n_uniforms)
+        S0, np.full(S0.shape[0], 1.0 / S0.shape[0]), graph.action, graph.next,
+        graph.periodic, periods, float(model.discount), seed, model.n_uniforms)
     names = list(model.layout.names)
     hidden = hidden_slots(model)
     stats = {}
@@ -58,3 +69,12 @@ def node_statistics(model, graph, S0, seed: int) -> dict:
                                  "obs": {str(o): round(p, 6) for o, p in sorted(obs.items())},
                                  "terminal": round(ended, 6)}
     return stats
+
+
+def _periods(model, graph, particles: int) -> int:
+    """Forward periods: one for a layered graph; for a periodic one enough to cover the
+    steps after which the discount weighs less than 1%, within MAX_VISITS."""
+    if not graph.periodic:
+        return 1
+    return max(1, min(periods_for(float(model.discount), graph.length),
+                      MAX_VISITS // max(particles, 1)))

@@ -6,8 +6,11 @@ their numbers reach a kernel, because a user may have edited, truncated or made 
 
 from __future__ import annotations
 
+import fcntl
 import json
+import math
 import os
+import stat
 import tempfile
 from pathlib import Path
 
@@ -59,6 +62,12 @@ def validated(schema: type[BaseModel], data, path, error: type[InputFileError], 
         raise error(f"{path}: nested too deeply", hint) from None
 
 
+def is_version(value, expected: int) -> bool:
+    """``value`` is the integer ``expected`` (JSON's ``true`` equals 1 in Python, and a
+    file that says ``"version": true`` is not one ipu wrote)."""
+    return type(value) is int and value == expected
+
+
 def field_path(loc) -> str:
     out = ""
     for part in loc:
@@ -66,9 +75,53 @@ def field_path(loc) -> str:
     return out
 
 
+class OutputFileError(InputFileError):
+    """A path ipu was asked to write that it must not write: a device, a pipe, a socket
+    or a folder. Renaming a new file over a device node would replace the node."""
+
+
+_NOT_REGULAR = ((stat.S_ISDIR, "a folder"), (stat.S_ISCHR, "a character device"),
+                (stat.S_ISBLK, "a block device"), (stat.S_ISFIFO, "a pipe (FIFO)"),
+                (stat.S_ISSOCK, "a socket"))
+
+
+def not_a_regular_file(path) -> str | None:
+    """What ``path`` is ("a character device", ...) when something other than a regular
+    file is there (a symbolic link is followed); None for a regular file or no file."""
+    try:
+        mode = os.stat(path).st_mode
+    except (FileNotFoundError, NotADirectoryError):
+        return None
+    return _what(mode)
+
+
+def _what(mode: int) -> str | None:
+    if stat.S_ISREG(mode):
+        return None
+    return next((what for test, what in _NOT_REGULAR if test(mode)), "not a regular file")
+
+
+def refuse_unless_writable_target(path) -> None:
+    """OutputFileError unless ``path`` is a new path or a regular file: the writers below
+    call it themselves, so that no front end can replace a device node with a file."""
+    what = not_a_regular_file(path)
+    if what is not None:
+        raise OutputFileError(*output_refusal(path, what))
+
+
+def output_refusal(path, what: str) -> tuple[str, str]:
+    """(message, hint) refusing to write ``path``, which is ``what``."""
+    return (f"{path}: that is {what}, not a regular file; ipu writes only new files and "
+            "regular files",
+            "name a new file (ipu never writes into a device, a pipe or a socket)")
+
+
 def atomic_write_bytes(path: Path, data: bytes) -> None:
     """Write atomically: a temporary file in the same folder, then a rename. The file
-    gets the mode any tool gives a new file (0666 less the umask), not mkstemp's 0600."""
+    gets the mode any tool gives a new file (0666 less the umask), not mkstemp's 0600.
+    Refuses (OutputFileError) a path where a device, pipe, socket or folder is."""
+    path = Path(path)
+    refuse_unless_writable_target(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=str(path.parent or "."))
     try:
         with os.fdopen(fd, "wb") as f:
@@ -82,11 +135,13 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
 
 class JsonLinesLog:
     """One JSON line per record, flushed and fsynced as it is written: a run that dies
-    or is interrupted leaves every record it wrote, each one whole."""
+    or is interrupted leaves every record it wrote, each one whole. Only a new path or a
+    regular file is opened (OutputFileError otherwise): a device cannot be fsynced, and
+    opening a pipe nobody reads would wait forever."""
 
     def __init__(self, path: Path):
         self.path, self.lines = Path(path), 0
-        self._file = open(self.path, "w", encoding="utf-8")
+        self._file = os.fdopen(_open_log(self.path), "w", encoding="utf-8")
 
     def write(self, record: dict) -> None:
         self._file.write(json.dumps(record, sort_keys=True) + "\n")
@@ -98,7 +153,38 @@ class JsonLinesLog:
         self._file.close()
 
 
+def _open_log(path: Path) -> int:
+    """A descriptor of ``path`` emptied for writing, after checking (before opening, so
+    no device is even opened, and again on the open file, so nothing swapped in between
+    is written) that it is a regular file. O_NONBLOCK makes a pipe fail at once."""
+    refuse_unless_writable_target(path)
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_NONBLOCK | os.O_CLOEXEC, 0o666)
+    except OSError as exc:
+        raise OutputFileError(f"{path}: cannot write the log ({exc.strerror or exc})",
+                              "write the log elsewhere") from None
+    what = _what(os.fstat(fd).st_mode)
+    if what is not None:
+        os.close(fd)
+        raise OutputFileError(*output_refusal(path, what))
+    os.ftruncate(fd, 0)
+    fcntl.fcntl(fd, fcntl.F_SETFL, fcntl.fcntl(fd, fcntl.F_GETFL) & ~os.O_NONBLOCK)
+    return fd
+
+
 def new_file_mode() -> int:
     umask = os.umask(0)
     os.umask(umask)
     return 0o666 & ~umask
+
+
+def strict_json(value):
+    """``value`` with every non-finite float replaced by None, so that strict JSON
+    parsers read it (Python's json writes NaN otherwise)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: strict_json(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [strict_json(v) for v in value]
+    return value

@@ -10,67 +10,13 @@ numbers go to runtime/exact_stochastic.py instead; `solve_exact` picks the solve
 
 from __future__ import annotations
 
-import itertools
-from dataclasses import dataclass, field
-
 import numpy as np
 
+from .exact_result import ExactRefused, ExactResult, NotDeterministic, TooBig
+from .prior import initial_support
 
-class NotDeterministic(ValueError):
-    pass
-
-
-class ExactRefused(ValueError):
-    """A task the exact solver will not take; ``hint`` says what to do instead."""
-
-    def __init__(self, message: str, hint: str | None = None):
-        super().__init__(message)
-        self.hint = hint
-
-
-class TooBig(ExactRefused, MemoryError):
-    """Past a size limit (a MemoryError too, for callers that caught that before)."""
-
-
-@dataclass
-class ExactResult:
-    value: float
-    policy: dict = field(repr=False)         # belief key -> (action, {obs: child key})
-    root: tuple = ()
-    beliefs: int = 0
-    values: dict = field(default_factory=dict, repr=False)    # belief key -> its value
-    chances: dict = field(default_factory=dict, repr=False)   # belief key -> {obs: P(obs)}
-
-
-def slot_choices(prior_values, prior_cum, prior_len) -> list[list[tuple[int, float]]]:
-    """Per state slot, its (value, probability) pairs of positive probability."""
-    choices = []
-    for slot in range(prior_len.shape[0]):
-        n = int(prior_len[slot])
-        probs = np.diff(np.concatenate([[0.0], prior_cum[slot, :n]]))
-        choices.append([(int(prior_values[slot, i]), float(probs[i])) for i in range(n)
-                        if probs[i] > 0])
-    return choices
-
-
-def initial_support(prior_values, prior_cum, prior_len, template,
-                    starts=None) -> list[tuple[np.ndarray, float]]:
-    """Every initial state with positive probability, from the Model's prior tables;
-    with ``starts`` (a Model's), only those meeting the start conditions, their
-    probabilities renormalised."""
-    out = []
-    for combo in itertools.product(*slot_choices(prior_values, prior_cum, prior_len)):
-        s = template.copy()
-        p = 1.0
-        for slot, (v, q) in enumerate(combo):
-            s[slot] = v
-            p *= q
-        if starts is None or starts(s):
-            out.append((s, p))
-    if starts is not None:
-        total = sum(p for _, p in out)
-        out = [(s, p / total) for s, p in out]
-    return out
+__all__ = ["ExactRefused", "ExactResult", "ExactSolver", "CompiledExactSolver",
+           "NotDeterministic", "TooBig", "exact_graph", "solve_exact"]
 
 
 class ExactSolver:
@@ -123,7 +69,7 @@ class ExactSolver:
         for s, p in states:
             obs, r, status = self.k.step(s, a, self._out, self._u)
             if status < 0:
-                raise RuntimeError(self.m.fault_message(status))
+                raise self.m.fault_error(status)
             q += p * r
             if status == 0:
                 groups.setdefault(int(obs), []).append((self._out.tobytes(), p))
@@ -188,7 +134,7 @@ class CompiledExactSolver:
                          "solver searches tasks whose trials end", "give the task a "
                          "horizon, or plan with --solver pgi")
         if status == exact_search.FAULT:
-            raise RuntimeError(self.m.fault_message(fault))
+            raise self.m.fault_error(fault)
         return value
 
     def _policy(self, states, value) -> ExactResult:
@@ -287,10 +233,12 @@ def _mirror_tables(model, classes):
     return act_member, swap_to
 
 
-def solve_exact(model, max_beliefs: int | None = None) -> ExactResult:
+def solve_exact(model, max_beliefs: int | None = None,
+                time_limit: float | None = None) -> ExactResult:
     """The optimal policy: memoised search for a deterministic task (compiled in numba
     for a compiled Model), else the layered search over enumerated outcomes (which
-    needs a horizon). ``max_beliefs`` lowers the deterministic search's size limit."""
+    needs a horizon). ``max_beliefs`` lowers the deterministic search's size limit;
+    ``time_limit`` (seconds) stops the stochastic search."""
     if not model.n_uniforms:
         limit = {} if max_beliefs is None else {"max_beliefs": max_beliefs}
         from .planner import is_compiled
@@ -298,7 +246,7 @@ def solve_exact(model, max_beliefs: int | None = None) -> ExactResult:
             return CompiledExactSolver(model, **limit).solve()
         return ExactSolver(model, **limit).solve()
     from .exact_stochastic import StochasticExactSolver
-    return StochasticExactSolver(model).solve()
+    return StochasticExactSolver(model, time_limit=time_limit).solve()
 
 
 def exact_graph(result: ExactResult, model, max_width: int = 10_000):

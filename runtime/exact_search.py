@@ -14,7 +14,7 @@ of their own, so that beliefs differing by a swap of such objects mostly share o
 entry (``belief_key``).
 
 Like runtime/passes.py these functions take the task's kernel table and are compiled
-once for all tasks (``runtime/planner.py`` compiles them at install).
+once for all tasks (``runtime/precompile.py`` compiles them at install).
 """
 
 from __future__ import annotations

@@ -17,10 +17,12 @@ ends; without one it need not, and the task is refused. The result is an
 from __future__ import annotations
 
 import sys
+import time
 
 import numpy as np
 
-from .exact import ExactRefused, ExactResult, TooBig, initial_support
+from .exact_result import ExactRefused, ExactResult, TooBig
+from .prior import initial_support
 
 MAX_BELIEFS = 1_000_000     # distinct beliefs over all time steps
 MAX_STATES = 100_000        # distinct states whose outcomes are enumerated
@@ -42,7 +44,8 @@ def _belief(weights: dict) -> tuple[float, tuple, tuple]:
 class StochasticExactSolver:
     """Memoised expectimax over beliefs, each step's outcomes enumerated exactly."""
 
-    def __init__(self, model, max_beliefs: int = MAX_BELIEFS, max_states: int = MAX_STATES):
+    def __init__(self, model, max_beliefs: int = MAX_BELIEFS, max_states: int = MAX_STATES,
+                 time_limit: float | None = None):
         if model.horizon is None:
             raise ExactRefused(
                 "the exact solver needs a horizon for a stochastic task; set one",
@@ -52,6 +55,8 @@ class StochasticExactSolver:
         self.m, self.interp = model, Interpreter(model.task)
         self.gamma = float(model.discount)
         self.max_beliefs, self.max_states = max_beliefs, max_states
+        self.time_limit = time_limit
+        self.deadline = None if time_limit is None else time.monotonic() + time_limit
         self.moves: dict = {}       # state bytes -> {legal action: (reward, {obs: {next: p}})}
         self.memo: dict = {}        # key -> (value, action, {obs: child key}, {obs: P}, key)
 
@@ -75,6 +80,9 @@ class StochasticExactSolver:
         hit = self.memo.get(key)
         if hit is not None:
             return hit[0]
+        if self.deadline is not None and time.monotonic() > self.deadline:
+            raise TooBig(f"the exact solver stopped at its time limit of "
+                         f"{self.time_limit:g} s after {len(self.memo):,} beliefs", _SMALLER)
         if len(self.memo) >= self.max_beliefs:
             t = int(np.frombuffer(key[0][0], np.int32)[self.m.layout.t])
             raise TooBig(f"the exact solver stops at {self.max_beliefs:,} beliefs; this task "

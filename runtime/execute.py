@@ -7,8 +7,10 @@ reached (no particle was there, so its action was never fitted), when the next a
 is not legal in every state the belief holds possible, or when no particle predicted
 what was seen. Questions go to a ``User`` (runtime/users.py); a question nobody
 answers is counted as asked, teaches the belief nothing, and follows the plan's own
-"no answer" branch when the task declares availability (else the executor replans). A
-world knows nothing of the graph.
+"no answer" branch when the task declares availability (else the executor replans).
+Answers no state explains are set aside by the belief (the person is less reliable than
+the task says); a step the model cannot explain at all is still logged, and when it
+ended the trial its outcome is the trial's. A world knows nothing of the graph.
 
 A world has ``step(action) -> (obs, reward, status)`` and ``observed()``, the state it
 now shows (only its observable slots are read); after a step its ``surprise`` may say
@@ -28,7 +30,7 @@ import numpy as np
 from .pgi import PGISettings, SettingsError, plan_pgi
 from .simulate import SIMULATION_STEPS
 from .rng import uniform
-from .tracking import NO_ANSWER, ParticleBelief
+from .tracking import NO_ANSWER, ImpossibleHistory, ParticleBelief
 from .users import (NoisyUser, TerminalUser, TruthfulUser, answers_of,  # noqa: F401
                     no_answer_symbol, question_text)
 
@@ -81,6 +83,12 @@ class Trial:
     surprises: int = 0
     belief: ParticleBelief | None = None
     stopped: str | None = None          # why the trial stopped before it ended
+    unexplained: str | None = None      # what no state explained, in the last step
+
+    @property
+    def answers_set_aside(self) -> int:
+        """Answers the belief stopped believing: no state explained them."""
+        return self.belief.set_aside if self.belief is not None else 0
 
     @property
     def success(self) -> bool:
@@ -102,34 +110,81 @@ class Trial:
 REPLAN_EXACT_BELIEFS = 1_000_000
 
 
-def execute(model, graph, world, user, settings: PGISettings, seed: int = 0,
-            max_steps: int | None = None, on_step=None, replan_exact: bool = False) -> Trial:
-    """Run one trial. ``settings`` are used for replanning (with ``replan_exact``, a
-    deterministic task replans with the exact search from the tracked belief when it
-    needs at most REPLAN_EXACT_BELIEFS beliefs); ``on_step(record)`` sees
-    each step as it happens. A world's stop or a replanning that finds no legal action
-    ends the trial with ``Trial.stopped`` set instead of raising."""
-    belief = ParticleBelief(model, settings.particles, seed)
-    trial, gamma = Trial(belief=belief), float(model.discount)
-    reanchor = not getattr(world, "follows_model", True)
-    # without a horizon: a periodic graph (a controller) runs as long as simulation lets
-    # an episode run; a finite graph ten times its length (replanning extends it)
-    limit = max_steps or model.horizon or (SIMULATION_STEPS if graph.periodic
-                                           else 10 * graph.length)
-    layer, q, why = 0, 0, None
-    for t in range(limit):
-        if why is None and not belief.legal(int(graph.action[layer, q])):
-            why = "the next action is not legal in every state the belief allows"
+class PolicyStop(Exception):
+    """The policy cannot choose an action (the message says why and in which state)."""
+
+
+class GraphFollower:
+    """A policy graph as the executor follows it: node by node, replanning from the
+    tracked belief (PGI, or with ``replan_exact`` the exact search) when the graph
+    cannot be followed."""
+
+    def __init__(self, model, graph, settings: PGISettings, seed: int,
+                 replan_exact: bool = False):
+        self.model, self.graph, self.settings, self.seed = model, graph, settings, seed
+        self.replan_exact, self.replans = replan_exact, 0
+        self.layer, self.q, self.why = 0, 0, None
+
+    @property
+    def particles(self) -> int:
+        return self.settings.particles
+
+    def steps(self) -> int:
+        """How many steps a trial may take when the task sets no horizon: a periodic
+        graph (a controller) as long as simulation lets an episode run; a finite graph
+        ten times its length (replanning extends it)."""
+        return SIMULATION_STEPS if self.graph.periodic else 10 * self.graph.length
+
+    def act(self, belief, t: int) -> tuple[int, dict]:
+        """(action, where it came from: layer, node, why the graph was replanned)."""
+        g = self.graph
+        if self.why is None and not belief.legal(int(g.action[self.layer, self.q])):
+            self.why = "the next action is not legal in every state the belief allows"
+        why = self.why
         if why is not None:
             try:
-                graph = _replan(model, belief, settings, seed + 1 + trial.replans,
-                                replan_exact)
+                self.graph = _replan(self.model, belief, self.settings,
+                                     self.seed + 1 + self.replans, self.replan_exact)
             except SettingsError as exc:
-                trial.stopped = f"replanning after {why}: {exc}; {_state_text(model, belief)}"
-                break
-            trial.replans += 1
-            layer, q = 0, 0
-        a = int(graph.action[layer, q])
+                raise PolicyStop(f"replanning after {why}: {exc}; "
+                                 f"{_state_text(self.model, belief)}") from None
+            self.replans += 1
+            self.layer, self.q = 0, 0
+        a = int(self.graph.action[self.layer, self.q])
+        return a, {"layer": self.layer, "node": self.q, "replanned": why}
+
+    def observe(self, obs, expected: bool, surprise) -> None:
+        """Move on in the graph after ``obs`` (None: a question nobody answered), or
+        note why it cannot be followed."""
+        self.why = "nobody answered the question" if obs is None else \
+            _next_node(self.graph, self.layer, self.q, obs, expected) or surprise
+        if self.why is None:
+            self.layer, self.q = _advance(self.graph, self.layer, self.q, obs)
+
+
+def execute(model, policy, world, user, settings: PGISettings, seed: int = 0,
+            max_steps: int | None = None, on_step=None, replan_exact: bool = False) -> Trial:
+    """Run one trial of ``policy``: a policy graph (followed by a GraphFollower with
+    ``settings`` for replanning; with ``replan_exact``, a deterministic task replans
+    with the exact search from the tracked belief when it needs at most
+    REPLAN_EXACT_BELIEFS beliefs), or any controller with ``act(belief, t) -> (action,
+    where)``, ``observe(obs, expected, surprise)``, ``particles`` and ``steps()`` (the
+    online planner). ``on_step(record)`` sees each step as it happens. A world's stop or
+    a policy that cannot choose ends the trial with ``Trial.stopped`` set instead of
+    raising."""
+    controller = policy if hasattr(policy, "act") else GraphFollower(
+        model, policy, settings, seed, replan_exact)
+    belief = ParticleBelief(model, controller.particles, seed)
+    trial, gamma = Trial(belief=belief), float(model.discount)
+    reanchor = not getattr(world, "follows_model", True)
+    limit = max_steps or model.horizon or controller.steps()
+    for t in range(limit):
+        try:
+            a, where = controller.act(belief, t)
+        except PolicyStop as exc:
+            trial.stopped = str(exc)
+            break
+        trial.replans += where.get("replanned") is not None
         try:
             obs, reward, status = world.step(a)
         except WorldStop as exc:
@@ -139,30 +194,35 @@ def execute(model, graph, world, user, settings: PGISettings, seed: int = 0,
         if question:
             obs = user.answer(model, a, obs)
             answered = obs is not None
-        expected = belief.update(a, obs if answered else NO_ANSWER, world.observed(),
-                                 reanchor)
+        try:
+            expected = belief.update(a, obs if answered else NO_ANSWER, world.observed(),
+                                     reanchor)
+        except ImpossibleHistory as exc:    # logged first: the world did take this step
+            expected, trial.unexplained = False, str(exc)
         odd = getattr(world, "surprise", None)        # e.g. bodies still moving when read
         trial.surprises += (not expected) or odd is not None
         trial.discounted_reward += gamma ** t * reward
         if not answered:          # the plan's own "no answer" branch, when it has one
             obs = no_answer_symbol(model, a)
-        record = {"t": t, "layer": layer, "node": q, "action": model.describe_action(a),
+        record = {"t": t, "layer": where.get("layer", t), "node": where.get("node", 0),
+                  "action": model.describe_action(a),
                   "observation": "no answer" if obs is None else model.describe_obs(obs),
                   "reward": reward, "status": status, "question": question,
-                  "answered": answered, "replanned": why,
+                  "answered": answered, "replanned": where.get("replanned"),
                   "belief": _named(belief.marginals())}
+        if "search" in where:
+            record["search"] = where["search"]
         if hasattr(world, "last_step"):
             record["world"] = world.last_step
         trial.steps.append(record)
         if on_step:
             on_step(record)
-        if status != RUNNING:
+        if status != RUNNING:               # the outcome stands, explained or not
             trial.status = status
             break
-        why = "nobody answered the question" if obs is None else \
-            _next_node(graph, layer, q, obs, expected) or odd
-        if why is None:
-            layer, q = _advance(graph, layer, q, obs)
+        if trial.unexplained is not None:
+            raise ImpossibleHistory(trial.unexplained)
+        controller.observe(obs, expected, odd)
     return trial
 
 
@@ -189,10 +249,7 @@ def _advance(graph, layer, q, obs):
 
 
 def _replan(model, belief, settings: PGISettings, seed: int, exact: bool = False):
-    S, W = belief.particles()
-    running = S[:, model.layout.status] == RUNNING      # a finished particle has no future
-    if running.any():
-        S, W = S[running], W[running] / W[running].sum()
+    S, W = belief.running()
     if exact and not model.n_uniforms:
         from .exact import CompiledExactSolver, ExactRefused, exact_graph
         try:

@@ -200,7 +200,7 @@ def build(model, limit: int) -> SparseModel:
     from ipu.compiler.errors import GroundingError
     from ipu.compiler.export import _needs_time, _too_many, illegal_penalty
 
-    from .exact import initial_support
+    from .prior import initial_support
     task = model.task
     if effects_draw(task):
         raise CannotBuild(f"the effects of task '{task.name}' draw random numbers")

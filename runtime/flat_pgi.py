@@ -34,7 +34,7 @@ class FlatPlan:
 def plan_flat_pgi(flat, length: int, width: int, iterations: int, seed: int,
                   periodic: bool, epsilon: float = 1e-6, patience: int = 5,
                   progress=None, time_limit: float | None = None) -> FlatPlan:
-    from .pgi import out_of_time
+    from .budgets import out_of_time
     start = time.perf_counter()
     # the graph's alpha vectors are sparse-times-dense products: no Perseus limit, only
     # the flat model's (pgi.EXACT_STATES)

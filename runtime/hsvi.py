@@ -568,7 +568,7 @@ def plan_hsvi(model, time_limit: float | None = None, seed: int = 0, particles: 
     """HSVI over the task's flat model: (graph in the model's own symbols, HSVIResult).
     Raises CheckError when the flat model has more than ``max_states`` states."""
     from .flat_pgi import FlatPlan, to_model_graph
-    from .pgi import measure_reach
+    from .reach import measure_reach
     sparse = flat_model_of(model, max_states)
     result = solve_hsvi(sparse, DEFAULT_TIME_LIMIT if time_limit is None else time_limit,
                         max_trials=max_trials, progress=progress,

@@ -19,7 +19,8 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from ipu.dsl.errors import shown
 
-from .documents import InputFileError, atomic_write_bytes, read_json, validated
+from .documents import (InputFileError, atomic_write_bytes, is_version, read_json,
+                        validated)
 
 FORMAT = "ipu-knowledge"
 VERSION = 1
@@ -117,7 +118,8 @@ def read_knowledge(path, model) -> tuple[dict, int]:
     if not path.exists():
         return {}, 0
     doc = read_json(path, KnowledgeError, "knowledge file", START_AFRESH)
-    if not isinstance(doc, dict) or doc.get("format") != FORMAT or doc.get("version") != VERSION:
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT or \
+            not is_version(doc.get("version"), VERSION):
         raise KnowledgeError(f"{path}: not an ipu knowledge file (version {VERSION})",
                              START_AFRESH)
     checked = validated(KnowledgeFile, doc, path, KnowledgeError, START_AFRESH)

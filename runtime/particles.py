@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .exact import initial_support, slot_choices
+from .prior import initial_support, slot_choices
 
 
 def support_size(model) -> int:

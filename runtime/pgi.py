@@ -19,6 +19,8 @@ from . import passes
 from .graph import PolicyGraph
 from .particles import initial_particles, merge_identical
 from .planner import planner_for
+from .reach import horizon_for, measure_reach, periods_for
+from .budgets import out_of_time
 
 OBJECTIVES = {"reward": passes.REWARD, "constraint": passes.LEXICOGRAPHIC,
               "thesis": passes.THESIS}
@@ -112,15 +114,15 @@ def plan_pgi(model, settings: PGISettings, progress=None, initial=None) -> PlanR
                             "horizon), so with a discount of 1 every policy's value is "
                             "unbounded", "give the task a discount below 1 (e.g. -p "
                             "discount=0.95 where it is a parameter) or a horizon")
-    _require_a_legal_action(model, settings, initial)
+    require_a_legal_action(model, settings, initial)
     flat = _flat_model(model, settings) if initial is None else None
     if flat is not None:
         return _plan_flat(model, flat, settings, progress)
     start = time.perf_counter()
     periodic = _periodic(model, settings)
     gamma = float(model.discount)
-    periods = settings.periods or (_periods_for(gamma, settings.length) if periodic else 1)
-    max_steps = _horizon_for(gamma) if periodic else settings.length
+    periods = settings.periods or (periods_for(gamma, settings.length) if periodic else 1)
+    max_steps = horizon_for(gamma) if periodic else settings.length
     if initial is None:
         S0, W0 = initial_particles(model, settings.particles, settings.seed,
                                    settings.exact_prior)
@@ -167,13 +169,9 @@ def plan_pgi(model, settings: PGISettings, progress=None, initial=None) -> PlanR
                       time.perf_counter() - start, history, fell_back, timed_out=timed_out)
 
 
-def out_of_time(time_limit: float | None, start: float) -> bool:
-    """Whether the time limit has passed (checked between iterations: the iteration
-    under way when it passes is finished, and the best graph so far returned)."""
-    return time_limit is not None and time.perf_counter() - start >= time_limit
-
-
-def _require_a_legal_action(model, settings, initial) -> None:
+def require_a_legal_action(model, settings, initial=None) -> None:
+    """SettingsError when no action is legal in every state of the start (the prior's
+    first particles, or ``initial``): there is nothing to plan."""
     p = planner_for(model)
     S = model.sample_initial(min(settings.particles, 100), settings.seed) \
         if initial is None else np.ascontiguousarray(initial[0], np.int32)
@@ -212,35 +210,10 @@ def _plan_flat(model, flat, settings, progress) -> PlanResult:
                       timed_out=plan.timed_out)
 
 
-def measure_reach(model, graph: PolicyGraph, S0, W0, seed: int, periods: int = 0) -> None:
-    """Set ``graph.reach``: the discounted share of the particles (S0, W0) that visit each
-    node. The executor replans where an observation leads to a node of reach 0."""
-    if not periods:
-        periods = _periods_for(float(model.discount), graph.length) if graph.periodic else 1
-    _, node, weight, count = planner_for(model).forward(
-        S0, W0, graph.action, graph.next, graph.periodic, periods, float(model.discount),
-        seed, model.n_uniforms)
-    graph.reach[:] = 0.0
-    for layer in range(graph.length):
-        np.add.at(graph.reach[layer], node[layer, :count[layer]], weight[layer, :count[layer]])
-
-
 def _periodic(model, settings) -> bool:
     if settings.periodic is not None:
         return settings.periodic
     return not getattr(model, "has_goal", True) and model.horizon is None
-
-
-def _horizon_for(gamma: float, weight: float = 1e-2) -> int:
-    """Steps after which the discount weighs less than ``weight`` (at most 1000)."""
-    if gamma >= 1:
-        return 1000
-    return int(min(np.ceil(np.log(weight) / np.log(gamma)), 1000))
-
-
-def _periods_for(gamma: float, length: int) -> int:
-    """Forward periods covering the evaluation horizon of a periodic graph."""
-    return max(1, int(np.ceil(_horizon_for(gamma) / length)))
 
 
 # ---------------------------------------------------------------- initial graph

@@ -21,16 +21,20 @@ import numpy as np
 from ipu.compiler.interpret import Draws
 from ipu.compiler.world_state import Body, Facts, ReadBackError, WorldMap
 
+from . import readings
 from .execute import WorldStop, model_step
 from .rng import uniform
 
 OFF_GRID = 0.25            # a body this far (in units) from a whole x is a surprise
+BAD_ANSWER = "bad_answer"  # the code of an arm error saying its answers are not to be believed
 
 
 class PhysicalWorld:
     """``make_arm(bodies: list[Body], unit: float)`` builds the arm on a world laid out
     as the true initial state says; ``arm_errors`` are the exceptions its commands raise
-    for a motion it cannot make (they stop the trial safely)."""
+    for a motion it cannot make (they stop the trial safely). What the arm reports is
+    checked (runtime/readings.py) before a state is read from it: a report no world can
+    give stops the trial, with the arm sent home first."""
 
     follows_model = False
 
@@ -44,6 +48,7 @@ class PhysicalWorld:
         self.last_step: dict = {}
         self.surprise: str | None = None      # what in the last step the model cannot know
         self._k = 0
+        self._before = readings.Before(self.bodies)
 
     def observed(self):
         return self.state
@@ -60,11 +65,17 @@ class PhysicalWorld:
             return obs, reward, status
         expected_obs = obs
         result = self._move(motion, a)
+        unit = self.map.unit
+        if problem := readings.unbelievable(result, self.bodies, unit, self._before, motion):
+            self._stop(f"after {self.model.describe_action(a)}, the world's answer cannot "
+                       f"be believed: {problem}")
         facts, notes = self._facts(result)
+        notes += readings.surprises(result, self._before, motion, unit)
         try:
             seen = self.map.read_back(self.state, predicted, facts)
         except ReadBackError as exc:
-            raise WorldStop(f"after {self.model.describe_action(a)}: {exc}") from None
+            self._stop(f"after {self.model.describe_action(a)}: {exc}")
+        self._before.update(result.poses, unit)
         seen = np.array(seen, np.int32)
         obs, reward, status = self._outcome(a, seen)
         seen[self.model.layout.status] = status
@@ -95,12 +106,30 @@ class PhysicalWorld:
                 return self.arm.store(motion.body)
             return self.arm.home()
         except self.arm_errors as exc:
-            raise WorldStop(f"the arm cannot {self.model.describe_action(action)}: "
-                            f"{exc}") from None
+            why = f"the arm cannot {self.model.describe_action(action)}: {exc}"
+            if getattr(exc, "code", None) == BAD_ANSWER:
+                self._stop(why)
+            raise WorldStop(why) from None
+
+    def _stop(self, why: str):
+        """The world said what cannot be: the arm goes home, the trial stops."""
+        raise WorldStop(f"{why}; {self._send_home()}")
+
+    def _send_home(self) -> str:
+        """Home, on a fresh link when the arm has one (``halt``); never raises."""
+        halt = getattr(self.arm, "halt", None)
+        try:
+            confirmed = halt("the world's answer cannot be believed") if halt else \
+                self.arm.home() is not None
+        except self.arm_errors as exc:
+            return f"the arm could not be sent home: {exc}"
+        return "the arm was sent home" if confirmed else \
+            "the arm did not confirm going home"
 
     def _facts(self, result) -> tuple[dict[str, Facts], list[str]]:
         facts, notes, unit = {}, [], self.map.unit
-        for name, pose in result.poses.items():
+        for name in self._before.at:                   # the task's bodies, checked
+            pose = result.poses[name]
             left = pose.left / unit
             if pose.level >= 0 and abs(left - round(left)) > OFF_GRID:
                 notes.append(f"{name} rests {left:.2f} units from the left edge, between "

@@ -12,14 +12,14 @@ from pathlib import Path
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-from .documents import InputFileError, atomic_write_bytes, read_json, validated
+from .documents import (InputFileError, atomic_write_bytes, is_version, read_json,
+                        validated)
 from .graph import PolicyGraph
 
 FORMAT = "ipu-policy"
 VERSION = 1
-SOLVERS = ("pgi", "cpgi", "exact", "hsvi", "random", "greedy")
 
 # Bounds on what a policy file may ask for, far beyond anything ipu plans, so that a
 # made-up file cannot make ipu allocate more than a few hundred megabytes.
@@ -87,13 +87,36 @@ class SettingsDoc(_Doc):
     prefs: str | None = None
 
 
+class OnlineDoc(_Doc):
+    """The online search's settings (runtime.online.OnlineSettings), within its bounds."""
+    time_per_step: Annotated[float, Field(gt=0, le=3600, allow_inf_nan=False)] = 1.0
+    trials_per_step: Annotated[int, Field(ge=1, le=100_000_000)] | None = None
+    particles: Annotated[int, Field(ge=1, le=1_000_000)] = 1000
+    max_depth: Annotated[int, Field(ge=0, le=10_000)] = 0
+    rollout_depth: Annotated[int, Field(ge=0, le=1_000_000)] = 10_000
+    rollout: Literal["blind", "greedy", "random"] = "blind"
+    exploration: Annotated[float, Field(ge=0, allow_inf_nan=False)] | None = None
+    nodes: Annotated[int, Field(ge=16, le=100_000_000)] = 200_000
+    seed: Count = 0
+
+
 class SolverDoc(_Doc):
-    name: Literal[SOLVERS]
+    name: str
     settings: SettingsDoc
+    online: OnlineDoc | None = None
     seed: Count
     iterations: Count
     converged: bool
     notes: list[str]
+
+    @field_validator("name")
+    @classmethod
+    def _registered(cls, name: str) -> str:
+        from .solvers import REGISTRY
+        if name not in REGISTRY:
+            raise ValueError(f"'{name[:100]}' is not a solver ipu knows "
+                             f"({', '.join(REGISTRY)})")
+        return name
 
 
 class TaskDoc(_Doc):
@@ -168,7 +191,7 @@ def read_policy(path: str | os.PathLike) -> dict:
     doc = read_json(path, PolicyFileError, "policy file", REPLAN)
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
         raise PolicyFileError(f"{path}: not an ipu policy file", REPLAN)
-    if doc.get("version") != VERSION:
+    if not is_version(doc.get("version"), VERSION):
         raise PolicyFileError(f"{path}: policy format version {doc.get('version')!r}; this "
                               f"ipu reads version {VERSION}", "plan again with this ipu")
     checked = validated(PolicyDoc, doc, path, PolicyFileError, REPLAN)

@@ -198,10 +198,12 @@ def _raise_fault(model, table, start, max_steps, stream, w) -> None:
         raise model.fault_error(status)
 
 
-def search(model, examples: int, seed: int, max_steps: int, fast: int = 0) -> Report:
+def search(model, examples: int, seed: int, max_steps: int, fast: int = 0,
+           progress=None) -> Report:
     """``fast`` compiled random walks first, then random walks driven by hypothesis
     (which shrinks a counterexample) against every property of the model; a property
-    only the compiled walks decided keeps their (unshrunk) trace."""
+    only the compiled walks decided keeps their (unshrunk) trace. ``progress(done,
+    total)``, when given, is called after each property."""
     from hypothesis import HealthCheck, find, settings
     from hypothesis.errors import NoSuchExample, Unsatisfiable
     quick = explore(model, fast, seed, max_steps) if fast and model.task.properties else \
@@ -210,7 +212,10 @@ def search(model, examples: int, seed: int, max_steps: int, fast: int = 0) -> Re
     rules = settings(max_examples=examples, database=None, deadline=None,
                      suppress_health_check=list(HealthCheck))
     outcomes = []
+    total = len(model.task.properties)
     for k, prop in enumerate(model.task.properties):
+        if progress is not None and k:
+            progress(k, total)
         if prop.kind in OUTCOME_KINDS:
             outcomes.append(_outcomes_by_walks(model, walker, prop, examples, seed + k,
                                                max_steps))
@@ -231,6 +236,8 @@ def search(model, examples: int, seed: int, max_steps: int, fast: int = 0) -> Re
                                     trace, note))
         else:
             outcomes.append(Outcome(prop.name, prop.kind, trace is None, prop.span, trace))
+    if progress is not None and total:
+        progress(total, total)
     if not walker.transitions:                 # no property played a walk: a few anyway
         draw = random.Random(seed)
         for _ in range(50):

@@ -21,9 +21,9 @@ def to_dot(doc: dict, max_belief_lines: int = 8) -> str:
     nodes = {(n["layer"], n["node"]): n for n in g["nodes"]}
     lines = ["digraph policy {", "  rankdir=TB;", '  node [shape=box, fontname="Helvetica"];',
              '  edge [fontname="Helvetica", fontsize=10];']
-    # Nodes the final graph's particles reach carry statistics; older files only reach.
-    with_stats = [key for key, n in nodes.items() if "terminal" in n]
-    shown = with_stats or [key for key, n in nodes.items() if n.get("reach", 0) > 0]
+    # The nodes the particles reach: those with statistics and those with a reach (a
+    # file may carry statistics for some of them only, an older one for none).
+    shown = [key for key, n in nodes.items() if "terminal" in n or n.get("reach", 0) > 0]
     visible = set(shown)
     for key in shown:
         n = nodes[key]
@@ -34,15 +34,33 @@ def to_dot(doc: dict, max_belief_lines: int = 8) -> str:
         lines.append(f"  n{key[0]}_{key[1]} [label={_quote(chr(10).join(label))}, "
                      f"shape={shape}];")
     for key in shown:
-        n = nodes[key]
-        for obs, prob in (n.get("obs") or {}).items():
-            target = (_succ(key[0], g), n["next"][int(obs)])
-            if target[0] is None or target not in visible:
-                continue
-            lines.append(f"  n{key[0]}_{key[1]} -> n{target[0]}_{target[1]} "
-                         f"[label={_quote(f'{observations[int(obs)]} ({prob:.2f})')}];")
+        for target, label in _edges(key, nodes[key], g, observations):
+            if target in visible:
+                lines.append(f"  n{key[0]}_{key[1]} -> n{target[0]}_{target[1]} "
+                             f"[label={_quote(label)}];")
     lines.append("}")
     return "\n".join(lines) + "\n"
+
+
+def _edges(key, n: dict, g: dict, observations) -> list:
+    """(target, label) of a node's edges: each observation its particles produce with
+    its probability, or, for a node without statistics, every edge of the graph, the
+    observations that share a target in one label."""
+    layer = _succ(key[0], g)
+    if layer is None:
+        return []
+    if "obs" in n:
+        return [((layer, n["next"][int(obs)]), f"{observations[int(obs)]} ({prob:.2f})")
+                for obs, prob in n["obs"].items()]
+    by_target: dict = {}
+    for obs, q in enumerate(n["next"]):
+        by_target.setdefault((layer, q), []).append(observations[obs])
+    return [(target, _listed(names)) for target, names in by_target.items()]
+
+
+def _listed(names: list, most: int = 3) -> str:
+    return ", ".join(names[:most]) + (f" and {len(names) - most} more" if len(names) > most
+                                      else "")
 
 
 def _succ(layer: int, g: dict):

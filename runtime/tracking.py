@@ -14,7 +14,10 @@ a physical world a surprise of physics, after which the belief is re-anchored. W
 robot inferred from physics before is then in doubt (the model mispredicted it once), so
 the hidden values start again from the prior, kept only to the user's answers and to
 this step where they explain it, in the state the world now shows; later rebuilds
-replay from that anchor.
+replay from that anchor. In the model's own world the model cannot be wrong, but a
+person can: there the user's answers are set aside (replayed as questions nobody
+answered) when no state explains them with the rest of the history, and only when
+that does not help either is the history impossible.
 """
 
 from __future__ import annotations
@@ -43,6 +46,7 @@ class ParticleBelief:
         self.answers: list[tuple[int, int]] = []      # (question, answer), never forgotten
         self.rebuilds = 0
         self.anchors = 0
+        self.set_aside = 0          # answers no state explained, replayed as unanswered
         self._start: tuple[np.ndarray, np.ndarray] | None = None   # set by a re-anchor
         hidden = set(model.hidden_slots)
         self.observable = np.array([i not in hidden for i in range(model.state_size)])
@@ -69,10 +73,32 @@ class ParticleBelief:
         try:
             self._rebuild()
         except ImpossibleHistory:
-            if not reanchor or seen is None:
+            if reanchor and seen is not None:         # physics misled the model
+                self._reanchor(before, action, obs, seen)
+            elif not self._set_answers_aside():      # else the person did
                 raise
-            self._reanchor(before, action, obs, seen)
         return False
+
+    def _set_answers_aside(self) -> bool:
+        """Replay the history with every answer so far as a question nobody answered:
+        a person may be wrong more often than the task's reliability says (a noisy or
+        careless user). True when that explains what was seen; else nothing changes."""
+        answered = [i for i, (a, o, _) in enumerate(self.history)
+                    if self.model.is_oracle[a] and o != NO_ANSWER]
+        if not answered:
+            return False
+        history, answers = list(self.history), list(self.answers)
+        for i in answered:
+            a, _, seen = self.history[i]
+            self.history[i] = (a, NO_ANSWER, seen)
+        self.answers = []
+        try:
+            self._rebuild()
+        except ImpossibleHistory:
+            self.history, self.answers = history, answers
+            return False
+        self.set_aside += len(answered)
+        return True
 
     def _advance(self, states, weights, action, obs, depth, seen=None):
         if obs == NO_ANSWER:
@@ -193,6 +219,15 @@ class ParticleBelief:
 
     def particles(self):
         return self.states[self.weights > 0], self.weights[self.weights > 0]
+
+    def running(self):
+        """The particles whose trial goes on (a finished one has no future to plan),
+        renormalised; all of them when none does."""
+        S, W = self.particles()
+        going = S[:, self.model.layout.status] == 0
+        if going.any() and not going.all():
+            S, W = S[going], W[going] / W[going].sum()
+        return S, W
 
     def marginals(self, slots=None) -> dict:
         """Slot name -> {value: probability} for the hidden slots (or those given)."""

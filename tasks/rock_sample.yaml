@@ -6,7 +6,8 @@
 #   ipu check tasks/rock_sample.yaml -p illegal_penalty=0     RockSample.jl convention
 #
 # Approximate published values (discount 0.95): RS(4,4) 18.0, RS(5,5) 19.2, RS(5,7) 24.7,
-# RS(7,8) 21.3, RS(11,11) 21.5. Say which illegal_penalty a reported number used. The
+# RS(7,8) 21.3, RS(11,11) 21.5; RS(15,15), beyond the offline solvers, about 15 for
+# POMCP and 18.6 to 18.8 for DESPOT. Say which illegal_penalty a reported number used. The
 # sensor is the standard instance's for each layout (half_efficiency below).
 
 ipu: 1
@@ -21,12 +22,12 @@ params:
   n:
     type: int
     default: 4
-    range: 4..11
+    range: 4..15
     doc: Side of the grid.
   k:
     type: int
     default: 4
-    range: 4..11
+    range: 4..15
     doc: Number of rocks. (n, k) must be a standard layout.
   illegal_penalty:
     type: float
@@ -53,9 +54,10 @@ params:
 requires:
   - check: >-
       n == 4 and k == 4 or n == 5 and k in (5, 7) or n == 7 and k == 8
-      or n == 11 and k == 11
+      or n == 11 and k == 11 or n == 15 and k == 15
     message: >-
-      (n, k) must be a standard layout: (4, 4), (5, 5), (5, 7), (7, 8) or (11, 11)
+      (n, k) must be a standard layout: (4, 4), (5, 5), (5, 7), (7, 8), (11, 11) or
+      (15, 15)
   - check: half_efficiency >= 0
     message: half_efficiency is a distance (0 for the standard instance's)
 
@@ -98,7 +100,7 @@ types:
       good: {type: hidden bool, doc: The rock is worth sampling.}
 
 objects:
-  # Start on the west edge, in the middle row (0,2), (0,2), (0,2), (0,3), (0,5).
+  # Start on the west edge, in the middle row (0,2), (0,2), (0,2), (0,3), (0,5), (0,7).
   rover: {type: robot, x: 0, y: n // 2}
   # One group per standard layout, copied from pgi.md; `if:` keeps exactly one of them
   # (requires: above rules out the rest). A group's objects are numbered in the order of
@@ -135,6 +137,15 @@ objects:
     count: 11
     x: "[0, 0, 1, 2, 3, 3, 4, 5, 6, 9, 9][i]"
     y: "[3, 7, 8, 4, 3, 8, 3, 8, 1, 3, 9][i]"
+  # The large instance of the online planners' papers (POMCP, DESPOT): 7,372,800
+  # states, too many for any offline solver here. The rock positions are those of
+  # the RockSample(15,15) layout in POMCP's rocksample code (Init_15_15), start (0,7).
+  rs15_15:                    # (0,4) (0,11) (1,8) (2,4) (2,12) (3,9) (4,3) (5,14) (6,0)
+    if: n == 15 and k == 15   # (6,8) (9,3) (10,2) (11,7) (12,12) (14,9)
+    type: rock
+    count: 15
+    x: "[0, 0, 1, 2, 2, 3, 4, 5, 6, 6, 9, 10, 11, 12, 14][i]"
+    y: "[4, 11, 8, 4, 12, 9, 3, 14, 0, 8, 3, 2, 7, 12, 9][i]"
 
 actions:
   "move(d: dir)":

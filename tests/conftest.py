@@ -66,3 +66,101 @@ def task_copy(tmp_path):
         path.write_text(text)
         return path
     return write
+
+
+class LinkProxy:
+    """A man in the middle of the robot link, on 127.0.0.1: lines from the client go to
+    the bridge as they are; each line the bridge answers is handed to
+    ``rewrite(message: dict) -> bytes | dict | None`` (None: as it came; a dict is
+    encoded; bytes are sent raw, a newline added), so a test can play a hostile or
+    broken bridge on top of a real simulated one."""
+
+    def __init__(self, upstream_port: int, rewrite):
+        import socket
+        import threading
+        self.upstream, self.rewrite = upstream_port, rewrite
+        self.seen: list[dict] = []            # every message the bridge answered
+        self.sent: list[dict] = []            # every message the client sent
+        self._listener = socket.create_server(("127.0.0.1", 0))
+        self.port = self._listener.getsockname()[1]
+        self._sockets: list = []
+        self._stopping = threading.Event()
+        threading.Thread(target=self._accept, daemon=True).start()
+
+    def _accept(self) -> None:
+        import socket
+        import threading
+        while not self._stopping.is_set():
+            try:
+                client, _ = self._listener.accept()
+                bridge = socket.create_connection(("127.0.0.1", self.upstream), 2)
+            except OSError:
+                return
+            self._sockets += [client, bridge]
+            threading.Thread(target=self._pump, args=(client, bridge, self._to_bridge),
+                             daemon=True).start()
+            threading.Thread(target=self._pump, args=(bridge, client, self._to_client),
+                             daemon=True).start()
+
+    def _to_bridge(self, line: bytes) -> bytes:
+        import json
+        try:
+            self.sent.append(json.loads(line))
+        except ValueError:
+            pass
+        return line
+
+    def _to_client(self, line: bytes) -> bytes:
+        import json
+        message = json.loads(line)
+        self.seen.append(message)
+        out = self.rewrite(message)
+        if out is None:
+            return line
+        if isinstance(out, dict):
+            return json.dumps(out).encode()
+        return out
+
+    def _pump(self, source, sink, change) -> None:
+        buffer = b""
+        try:
+            while True:
+                data = source.recv(65536)
+                if not data:
+                    break
+                buffer += data
+                while b"\n" in buffer:
+                    line, buffer = buffer.split(b"\n", 1)
+                    sink.sendall(change(line) + b"\n")
+        except OSError:
+            pass
+        finally:
+            for s in (source, sink):
+                try:
+                    s.close()
+                except OSError:
+                    pass
+
+    def stop(self) -> None:
+        self._stopping.set()
+        self._listener.close()
+        for s in self._sockets:
+            try:
+                s.close()
+            except OSError:
+                pass
+
+
+@pytest.fixture
+def link_proxy():
+    """link_proxy(bridge, rewrite) -> a started LinkProxy in front of a fake bridge,
+    stopped after the test (see LinkProxy)."""
+    started = []
+
+    def start(bridge, rewrite):
+        proxy = LinkProxy(bridge.port, rewrite)
+        started.append(proxy)
+        return proxy
+    yield start
+    for proxy in started:
+        proxy.stop()

@@ -6,8 +6,8 @@ shows beside the field it names, never a traceback.
 
 from __future__ import annotations
 
+import asyncio
 import json
-import math
 import traceback
 from pathlib import Path
 
@@ -20,7 +20,8 @@ from starlette.responses import FileResponse, JSONResponse
 from starlette.routing import Mount, Route
 from starlette.staticfiles import StaticFiles
 
-from ipu.runtime.documents import atomic_write_bytes
+from ipu.hardware.strict_json import loads
+from ipu.runtime.documents import atomic_write_bytes, strict_json
 from ipu.runtime.pgi import PGISettings
 
 from .jobs import BadRequest, Session
@@ -28,6 +29,8 @@ from .prefs_form import PrefsForm, check_rows, choices
 from .security import MAX_BODY, SameOrigin
 
 STATIC = Path(__file__).with_name("static")
+MAX_DEPTH = 16            # nesting of a request body (a preference form needs 3)
+BODY_TIMEOUT = 10.0       # s a request body may take to arrive
 
 
 class Json(JSONResponse):
@@ -35,18 +38,9 @@ class Json(JSONResponse):
     -inf of a constraint nothing met) sent as null, which JSON can say."""
 
     def render(self, content) -> bytes:
-        return json.dumps(_finite(content), ensure_ascii=False, allow_nan=False,
+        return json.dumps(strict_json(content), ensure_ascii=False, allow_nan=False,
                           separators=(",", ":")).encode("utf-8")
 
-
-def _finite(value):
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: _finite(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_finite(v) for v in value]
-    return value
 WORLDS = ("model", "pymunk")
 
 
@@ -54,8 +48,10 @@ class SaveRequest(PrefsForm):
     filename: str = Field(min_length=1, max_length=95)
 
 
+# Every request model is strict: a value of the wrong JSON type is refused, not
+# converted (true is not the step 1, "10" is not 10 particles).
 class PlanSettings(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", strict=True)
 
     length: int = Field(15, ge=1, le=100)
     width: int = Field(15, ge=1, le=100)
@@ -65,14 +61,14 @@ class PlanSettings(BaseModel):
 
 
 class PlanRequest(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", strict=True)
 
     prefs: str | None = Field(None, max_length=100)
     settings: PlanSettings = PlanSettings()
 
 
 class TrialRequest(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", strict=True)
 
     plan: int = Field(ge=1)
     world: str = "model"
@@ -90,13 +86,11 @@ def create_app(session: Session, hosts: set[str]) -> Starlette:
     """The app serving ``session``; ``hosts``: the host:port names it answers to."""
 
     async def body(request: Request, model: type[BaseModel]):
-        raw = bytearray()
-        async for chunk in request.stream():      # counted as it comes: chunked bodies too
-            raw += chunk
-            if len(raw) > MAX_BODY:
-                raise BadRequest(f"a request body is at most {MAX_BODY // 1024} KiB")
+        raw = await _read_body(request)
         try:
-            return model.model_validate(json.loads(bytes(raw) or b"{}"))
+            data = loads(bytes(raw).decode("utf-8") or "{}", MAX_DEPTH,
+                         parse_constant=_no_constant)
+            return model.model_validate(data)
         except json.JSONDecodeError as exc:
             raise BadRequest(f"the request is not JSON: {exc.msg}") from None
         except ValidationError as exc:
@@ -186,6 +180,26 @@ def create_app(session: Session, hosts: set[str]) -> Starlette:
     handlers = {BadRequest: _bad_request, HTTPException: _http_error, Exception: _internal}
     return Starlette(routes=routes, exception_handlers=handlers,
                      middleware=[Middleware(SameOrigin, hosts=hosts)])
+
+
+async def _read_body(request: Request) -> bytearray:
+    """The body, at most MAX_BODY bytes (counted as it comes: chunked bodies too), within
+    BODY_TIMEOUT seconds (a client that stops half way holds nothing for long)."""
+    raw = bytearray()
+    try:
+        async with asyncio.timeout(BODY_TIMEOUT):
+            async for chunk in request.stream():
+                raw += chunk
+                if len(raw) > MAX_BODY:
+                    raise BadRequest(f"a request body is at most {MAX_BODY // 1024} KiB")
+    except TimeoutError:
+        raise BadRequest(f"the request body did not arrive within {BODY_TIMEOUT:g} s") \
+            from None
+    return raw
+
+
+def _no_constant(name: str):
+    raise ValueError(f"{name} is not a JSON number")
 
 
 def _error(status: int, message: str, field: str | None = None, hint: str | None = None):

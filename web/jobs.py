@@ -8,6 +8,7 @@ plan, the step log and the summary of a trial.
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import json
 import queue
@@ -15,26 +16,26 @@ import re
 import threading
 import time
 import traceback
-from argparse import Namespace
 from dataclasses import asdict
 from pathlib import Path
 
+from ipu.app.planning import PlanRequest, plan_task
+from ipu.app.tasks import param_overrides
+from ipu.app.trials import trial_summary
+from ipu.app.worlds import make_world, true_state
 from ipu.compiler import compile_task
 from ipu.compiler.check import CheckOptions, check_task
 from ipu.dsl import TaskError, TaskErrors, load_prefs_file, load_task_file
 from ipu.runtime.documents import JsonLinesLog, atomic_write_bytes
 from ipu.runtime.execute import execute
 from ipu.runtime.pgi import PGISettings, SettingsError
-from ipu.runtime.policy_file import write_policy
+from ipu.runtime.solvers import SolverRefused
 from ipu.runtime.users import answer_choices, answer_places, question_text
 
-from ipu.cli.commands import param_overrides
-from ipu.cli.plan_cmd import BadPlanInput, plan_document, solve
-from ipu.cli.run_cmd import make_world, trial_summary, true_state
 from .scene import scene
 
 SERVE_ORIGIN = "<ipu serve -p>"
-FILE_NAME = re.compile(r"^[A-Za-z0-9_-][A-Za-z0-9_.-]{0,99}$")
+FILE_NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.-]{0,99}$")
 
 
 class BadRequest(Exception):
@@ -71,8 +72,8 @@ class Session:
         """A file of the output folder; BadRequest for a name that would leave it."""
         if not FILE_NAME.match(name or ""):
             raise BadRequest(f"'{name[:100]}' is not a file name ipu writes: use at most 100 "
-                             "ASCII letters, digits, '-', '_' and '.', not first, no folders",
-                             field)
+                             "ASCII letters, digits, '-', '_' and '.' ('-' and '.' not "
+                             "first), no folders", field)
         path = (self.out_dir / name).resolve()
         if path.parent != self.out_dir.resolve():
             raise BadRequest("files are saved in the output folder only", "filename")
@@ -133,7 +134,7 @@ class PlanJob:
         self.state, self.phase, self.error = "running", "checking", None
         self.progress: list[dict] = []
         self.result: dict | None = None
-        self.model = self.graph = None
+        self.model = self.graph = self.plan = None
         self.started, self.finished = time.monotonic(), None
 
     def run(self) -> None:
@@ -143,8 +144,8 @@ class PlanJob:
         except (TaskError, TaskErrors) as exc:
             first = exc.errors[0] if isinstance(exc, TaskErrors) else exc
             self._fail(first.headline(), first.hint)
-        except (BadPlanInput, SettingsError) as exc:
-            self._fail(str(exc.args[0]), exc.args[1] if len(exc.args) > 1 else None)
+        except SolverRefused as exc:
+            self._fail(exc.message, exc.hint)
         except Exception as exc:                   # noqa: BLE001 - shown, never raised
             traceback.print_exc()
             self._fail(f"internal error while planning: {type(exc).__name__}: {exc}",
@@ -163,25 +164,36 @@ class PlanJob:
         self.phase = "compiling"
         prefs_text = self.prefs_path.read_text(encoding="utf-8") if self.prefs_path else None
         model = compile_task(task, s.task_text, prefs_text=prefs_text)
-        solver = "cpgi" if task.constraints else "pgi"
+        solver = "auto"
         policy = s.out_path(f"policy-{self.id}.json")
-        args = Namespace(task=s.task_path, prefs=str(self.prefs_path) if prefs else None,
-                         solver=solver, seed=self.settings.seed, knowledge=None)
-        settings = PGISettings(**{**asdict(self.settings),
-                                  "objective": "reward" if solver == "pgi" else "constraint"})
+        options = {k: v for k, v in asdict(self.settings).items() if k != "objective"}
+        request = PlanRequest(s.task_path, solver, options,
+                              prefs_path=str(self.prefs_path) if prefs else None)
         self.phase = "planning"
-        graph, value, cvalue, iterations, converged, notes, honest = solve(
-            args, model, settings, self._progress)
+        plan = plan_task(model, task, request, lambda solver: contextlib.nullcontext(
+            self._progress if solver.progress_kind == "iterations" else None))
         self.phase = "writing"
-        write_policy(policy, plan_document(args, model, task, settings, graph, value, cvalue,
-                                           iterations, converged, notes, ({}, 0)))
-        self.model, self.graph, self.settings = model, graph, settings
-        self.result = {"solver": solver, "value": value, "constraint_value": cvalue,
-                       "constraint_rate": honest.constraint_rate if honest else None,
-                       "iterations": iterations, "converged": converged, "notes": notes,
-                       "policy": policy.name, "compile_s": round(model.compile_s, 2),
-                       "plan_s": round(time.monotonic() - self.started, 2),
-                       "questions": bool(model.is_oracle.any())}
+        plan.save(policy)
+        self.model, self.graph, self.settings = model, plan.graph, plan.settings
+        self.plan = plan
+        summary = plan.summary(policy.name)
+        self.result = {key: summary[key] for key in (
+            "solver", "value", "constraint_value", "constraint_rate", "iterations",
+            "converged", "notes", "policy")} | {
+            "compile_s": round(model.compile_s, 2),
+            "plan_s": round(time.monotonic() - self.started, 2),
+            "questions": bool(model.is_oracle.any())}
+
+    def policy(self):
+        """What a trial follows: the graph, or for an online plan its search."""
+        if self.plan.kind != "online":
+            return self.graph
+        from ipu.runtime.online import OnlineController, settings_of
+        return OnlineController(self.model, settings_of(self.plan.document), self.seed)
+
+    @property
+    def seed(self) -> int:
+        return self.settings.seed
 
     def _progress(self, iteration, value, cvalue, elapsed) -> None:
         self.progress.append({"iteration": int(iteration), "value": float(value),
@@ -263,15 +275,14 @@ class TrialJob:
 
     def run(self) -> None:
         model, s = self.plan.model, self.session
-        args = Namespace(world=self.world_kind, seed=self.seed, log=self.log_name,
-                         knowledge=None, render=None)
         log = None
         s.busy.acquire()
         try:
             if self.cancelled.is_set():
                 raise TrialCancelled()
             log = JsonLinesLog(s.out_path(self.log_name))
-            world = make_world(args, model, true_state(model, "", self.seed))
+            world = make_world(self.world_kind, model, true_state(model, "", self.seed),
+                               self.seed)
             self.user = WebUser(world.observed, s.busy, self.cancelled)
             self.scenes.append(scene(model, world))
 
@@ -280,9 +291,9 @@ class TrialJob:
                 self.steps.append(record)
                 self.scenes.append(scene(model, world))
 
-            trial = execute(model, self.plan.graph, world, self.user, self.plan.settings,
+            trial = execute(model, self.plan.policy(), world, self.user, self.plan.settings,
                             self.seed, on_step=on_step)
-            self.summary = trial_summary(model, trial, args)
+            self.summary = trial_summary(model, trial, self.world_kind, self.log_name)
             text = json.dumps(self.summary, indent=1, sort_keys=True) + "\n"
             atomic_write_bytes(s.out_path(f"trial-{self.id}.json"), text.encode("utf-8"))
             self.state = "done"

@@ -33,9 +33,9 @@ MAX_STEP = 100_000
 
 class Row(BaseModel):
     """One constraint as the page sends it; every field checked here before any text
-    is made of it."""
+    is made of it (strictly: a value of the wrong JSON type is refused, not converted)."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", strict=True)
 
     name: str = ""
     quantifier: Literal["all", "exists"] = "all"
@@ -73,7 +73,7 @@ class Row(BaseModel):
 
 
 class PrefsForm(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", strict=True)
 
     rows: list[Row] = Field(default_factory=list, max_length=MAX_ROWS)
 

@@ -3,7 +3,7 @@ its point mass, whether it is fixed, stored or held, and the static properties a
 knows it by (a colour among them is what the page fills it with).
 
 The model world has no geometry of its own: its state is laid out as the pymunk world
-would start from it (cli.pymunk_world.scene_of), without simulating, so both worlds
+would start from it (app.pymunk_world.scene_of), without simulating, so both worlds
 are drawn alike.
 """
 
@@ -12,7 +12,7 @@ from __future__ import annotations
 from ipu.compiler.world_state import WorldMap
 from ipu.hardware import BoxWorld
 
-from ipu.cli.pymunk_world import scene_of
+from ipu.app.pymunk_world import scene_of
 from .prefs_form import value_text
 
 

@@ -19,7 +19,7 @@ TASK = Path(__file__).resolve().parent / "tasks" / "cups_question.yaml"
 
 
 def compiled(cache, **params):
-    from ipu.cli.commands import param_overrides
+    from ipu.app.tasks import param_overrides
     overrides = param_overrides([f"{k}={v}" for k, v in params.items()])
     task = check_task(load_task_file(TASK), CheckOptions(overrides=overrides))
     return compile_task(task, TASK.read_text(), cache_dir=cache)

@@ -103,3 +103,82 @@ def test_the_task_hash_covers_the_imported_text(tmp_path):
     before = hash_of(check_task(load_task_file(path)), text)
     lib.write_text(LIB.replace("[yellow, blue]", "[yellow, blue, red]"))
     assert hash_of(check_task(load_task_file(path)), text) != before
+
+
+# ---------------------------------------------------------------- where imports may come from
+
+
+def refused_at_from(path: Path, *words, **load) -> DslError:
+    """The import of the task at ``path`` is refused at its ``from:`` (line 4)."""
+    with pytest.raises(DslError) as caught:
+        load_task_file(path, **load)
+    err = caught.value
+    for word in words:
+        assert word in err.message, err.message
+    assert err.span.file == str(path) and err.span.line == 4, err.span
+    assert err.hint
+    return err
+
+
+@pytest.mark.parametrize("source", ["/etc/passwd", "/proc/self/environ", "../colors.yaml",
+                                    "lib/../../colors.yaml"])
+def test_an_import_that_leaves_the_folder_of_the_task_is_refused(tmp_path, source):
+    write(tmp_path, "colors.yaml", LIB)
+    path = write(tmp_path, "task/lamp.yaml", TASK.format(lib=source))
+    err = refused_at_from(path, f"cannot import {source}: it is outside")
+    assert "--allow-import-outside" in err.hint
+
+
+def test_a_symbolic_link_that_leads_out_of_the_folder_is_refused(tmp_path):
+    write(tmp_path, "outside/colors.yaml", LIB)
+    (tmp_path / "task" / "lib").mkdir(parents=True)
+    (tmp_path / "task" / "lib" / "colors.yaml").symlink_to(tmp_path / "outside" / "colors.yaml")
+    path = write(tmp_path, "task/lamp.yaml", TASK.format(lib="lib/colors.yaml"))
+    refused_at_from(path, "it is outside")
+
+
+def test_a_library_may_not_leave_its_own_folder_either(tmp_path):
+    write(tmp_path, "task/colors.yaml", LIB)
+    write(tmp_path, "task/lib/inner.yaml", "ipu-lib: 1\nimports:\n  - {from: ../colors.yaml}\n")
+    path = write(tmp_path, "task/lamp.yaml", TASK.format(lib="lib/inner.yaml"))
+    with pytest.raises(DslError, match="cannot import ../colors.yaml: it is outside") as caught:
+        load_task_file(path)
+    assert caught.value.span.file.endswith("inner.yaml")
+
+
+def test_a_root_named_by_allow_import_outside_lets_imports_reach_it(tmp_path):
+    write(tmp_path, "library/colors.yaml", LIB)
+    path = write(tmp_path, "task/lamp.yaml", TASK.format(lib="../library/colors.yaml"))
+    refused_at_from(path, "it is outside")
+    spec = load_task_file(path, import_root=tmp_path / "library")
+    assert list(spec.enums["color"]) == ["yellow", "blue"]
+    # the root lets in what is under it, nothing beside it
+    write(tmp_path, "other/colors.yaml", LIB)
+    other = write(tmp_path, "task/other.yaml", TASK.format(lib="../other/colors.yaml"))
+    refused_at_from(other, "it is outside", import_root=tmp_path / "library")
+
+
+def test_a_file_that_is_not_an_ipu_file_is_refused_at_the_import_unread(tmp_path):
+    # inside the folder, or under an allowed root: still not parsed, so no error points
+    # into it (and so no message quotes a line of it)
+    write(tmp_path, "notes.txt", "root:x:0:0:root:/root:/bin/bash\n")
+    path = write(tmp_path, "lamp.yaml", TASK.format(lib="notes.txt"))
+    err = refused_at_from(path, "notes.txt is neither a library")
+    assert "root:x" not in err.message
+    env = write(tmp_path, "env.yaml", TASK.format(lib="/proc/self/environ"))
+    refused_at_from(env, "is neither a library", import_root="/proc/self")
+
+
+def test_a_nul_byte_in_an_import_path_is_an_error_at_the_path(tmp_path):
+    path = write(tmp_path, "lamp.yaml", TASK.format(lib='"lib/a\\0b.yaml"'))
+    refused_at_from(path, "control character", "\\x00")
+
+
+@pytest.mark.parametrize("text, ipu", [
+    ("ipu: 1\ntask: x\n", True), ("\ufeffipu-lib: 1\n", True), ("{ipu: 1, task: x}\n", True),
+    ("# a comment\n'ipu-prefs': 1\n", True), ("root:x:0:0:root:/root:/bin/bash\n", False),
+    ("HOME=/root\x00SHELL=/bin/sh\x00", False), ("xipu: 1\n", False),
+])
+def test_what_counts_as_an_ipu_file(text, ipu):
+    from ipu.dsl.yamlpos import looks_like_ipu_file
+    assert looks_like_ipu_file(text) is ipu

@@ -11,7 +11,8 @@ import pytest
 from ipu.compiler import export
 from ipu.compiler.check import check_task
 from ipu.compiler.errors import GroundingError
-from ipu.compiler.export import enumerate_model, outcomes, step_with, write_pomdp
+from ipu.app.exports import write_pomdp
+from ipu.compiler.export import enumerate_model, outcomes, step_with
 from ipu.compiler.interpret import Draws, Interpreter
 from ipu.dsl import load_task_text
 
@@ -184,7 +185,8 @@ def test_write_is_atomic(tmp_path, flat_of, monkeypatch):
     def broken(flat):
         raise RuntimeError("disk full")
 
-    monkeypatch.setattr(export, "pomdp_text", broken)
+    from ipu.app import exports
+    monkeypatch.setattr(exports, "pomdp_text", broken)
     with pytest.raises(RuntimeError):
         write_pomdp(flat_of("tiger.yaml"), out)
     assert out.read_text() == "old\n" and os.listdir(tmp_path) == ["tiger.pomdp"]

@@ -1,6 +1,7 @@
 """TcpArm against the fake bridge on 127.0.0.1: the same world as a local SimArm, and
 every fault ending in a retry, a read-back with a note, or a LinkError, within bounds."""
 
+import dataclasses
 import socket
 import threading
 import time
@@ -49,8 +50,10 @@ def motions(bridge):
 
 
 def test_over_the_link_the_world_is_the_local_simulation(bridge_with):
+    # no link events are expected, so a heartbeat that a loaded machine can keep: at
+    # 0.1 s a busy test worker once went 0.4 s without one, and the link was "lost"
     bridge = bridge_with()
-    arm = laid_out(bridge)
+    arm = laid_out(bridge, dataclasses.replace(FAST, heartbeat=1.0))
     remote = run_moves(arm)
     local = run_moves(SimArm(BoxWorld(SPECS, PLACES, WORLD)))
     assert [r.poses for r in remote] == [r.poses for r in local]      # bit-identical
@@ -247,9 +250,11 @@ FIELDS = st.fixed_dictionaries({"type": st.just("command"),
 @settings(max_examples=40, deadline=None)
 @given(st.lists(FIELDS | st.binary(max_size=40), min_size=1, max_size=5))
 def test_any_lines_get_one_answer_each_and_the_bridge_stays_up(one_bridge, lines):
-    with socket.create_connection(("127.0.0.1", one_bridge.port), 2) as s:
+    # the reader closed too: a socket's file keeps the connection open after the socket
+    # is closed, and the bridge serves a bounded number of connections
+    with socket.create_connection(("127.0.0.1", one_bridge.port), 2) as s, \
+            s.makefile("rb") as reader:
         s.settimeout(10)
-        reader = s.makefile("rb")
         s.sendall(encode({"type": "hello", "protocol": 1, "heartbeat": 5.0}))
         assert decode(reader.readline().rstrip(b"\n"))["type"] == "hello"
         expected = 0
@@ -261,7 +266,9 @@ def test_any_lines_get_one_answer_each_and_the_bridge_stays_up(one_bridge, lines
         while answers < expected:
             reply = decode(reader.readline().rstrip(b"\n"))
             answers += reply["type"] in ("result", "error")
-    assert TcpArm("127.0.0.1", one_bridge.port, FAST).poses()     # still serving
+    arm = TcpArm("127.0.0.1", one_bridge.port, FAST)
+    assert arm.poses()                                            # still serving
+    arm.close()
 
 
 def test_a_command_whose_client_left_before_the_ack_is_still_answered_on_resend(

@@ -7,7 +7,7 @@ from ipu.runtime.execute import ModelWorld, NoisyUser, TruthfulUser, execute
 from ipu.runtime.knowledge import (apply_knowledge, read_knowledge, static_hidden_slots,
                                    write_knowledge)
 from ipu.runtime.pgi import PGISettings, plan_pgi
-from ipu.runtime.tracking import ImpossibleHistory, ParticleBelief
+from ipu.runtime.tracking import ParticleBelief
 
 SETTINGS = PGISettings(length=10, width=10, particles=300, iterations=15, seed=2)
 
@@ -53,17 +53,19 @@ def test_a_graph_that_runs_out_is_replanned_from_the_belief(box_model):
     assert trial.success
 
 
-def test_a_lying_user_is_caught_as_an_impossible_history(box_model):
-    # A truthful-user task: a wrong answer contradicts the box's own falls later, or the
-    # answer itself; either way no state explains the history.
+def test_a_lying_user_is_not_believed_when_nothing_explains_the_answers(box_model):
+    # A truthful-user task: a second answer contradicting the first is explained by no
+    # state; the person is less reliable than the task says, so both answers are set
+    # aside (replayed as unanswered questions) instead of ending the trial.
     model = box_model(boxes=3, questions=2, height_limit=0)
     belief = ParticleBelief(model, 100, 0)
     ask = model.action_names.index("ask(unknown_1)")
     answer = model.obs_names.index("answer coin=0")
     belief.update(ask, answer)
     assert set(belief.marginals()["unknown_1.coin"]) == {0}
-    with pytest.raises(ImpossibleHistory, match="no state of the model explains"):
-        belief.update(ask, model.obs_names.index("answer coin=1"))
+    assert belief.update(ask, model.obs_names.index("answer coin=1")) is False
+    assert set(belief.marginals()["unknown_1.coin"]) == {0, 1}
+    assert belief.set_aside == 2 and belief.answers == []
 
 
 def test_a_noisy_user_never_gives_an_answer_outside_the_question(box_model):

@@ -5,7 +5,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pytest
 
-from ipu.cli.pymunk_world import arm_factory
+from ipu.app.pymunk_world import arm_factory
 from ipu.compiler import check_task, compile_task
 from ipu.dsl import load_task_file
 from ipu.hardware import ArmError, Pose

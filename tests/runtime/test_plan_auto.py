@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from ipu.cli import plan_cmd
+from ipu.runtime.solvers import exact as solvers_exact
 from ipu.cli.main import main
 from ipu.runtime.pgi import PGISettings, SettingsError, plan_pgi
 
@@ -29,7 +29,7 @@ def test_auto_plans_a_small_deterministic_task_exactly(tmp_path, capsys):
 
 
 def test_auto_falls_back_to_pgi_past_its_belief_budget(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(plan_cmd, "AUTO_EXACT_BELIEFS", 50)
+    monkeypatch.setattr(solvers_exact, "AUTO_EXACT_BELIEFS", 50)
     summary, doc = planned(tmp_path, capsys, TASK, "-p", "boxes=4", "--solver", "auto",
                            "--iterations", "3")
     assert summary["solver"] == doc["solver"]["name"] == "pgi"
@@ -58,7 +58,8 @@ def test_a_time_limit_stops_planning_with_the_best_graph_so_far(box_model):
 
 
 def test_the_time_limit_is_said_in_the_notes(tmp_path, capsys):
-    summary, doc = planned(tmp_path, capsys, TASK, "-p", "boxes=4", "--time-limit", "1e-9")
+    summary, doc = planned(tmp_path, capsys, TASK, "-p", "boxes=4", "--solver", "pgi",
+                           "--time-limit", "1e-9")
     assert summary["iterations"] == 1
     assert any("stopped at the time limit" in n for n in summary["notes"])
     assert doc["solver"]["settings"]["time_limit"] == 1e-9

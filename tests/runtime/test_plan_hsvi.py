@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from ipu.cli import plan_cmd
+from ipu.runtime.solvers import hsvi as solvers_hsvi, solver
 from ipu.cli.main import main
 
 pytestmark = pytest.mark.usefixtures("isolated_cache")
@@ -38,12 +38,12 @@ def test_a_time_limit_stops_the_trials(tmp_path, capsys):
     assert any(n.startswith("stopped at the time limit (0.5 s)") for n in summary["notes"])
 
 
-def test_auto_leaves_big_stochastic_tasks_to_pgi(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(plan_cmd, "AUTO_HSVI_LOG10_STATES", 0.1)
-    monkeypatch.setattr(plan_cmd, "AUTO_HSVI_COMPILED_LOG10_STATES", 0.1)
+def test_auto_leaves_big_stochastic_tasks_to_the_online_planner(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(solvers_hsvi, "AUTO_LOG10_STATES", 0.1)
+    monkeypatch.setattr(solvers_hsvi, "AUTO_COMPILED_LOG10_STATES", 0.1)
     summary, _, _ = planned(tmp_path, capsys, "tasks/tiger.yaml", "--solver", "auto",
                             "--iterations", "2")
-    assert summary["solver"] == "pgi"
+    assert summary["solver"] == "online"
     assert "too many for the flat model" in summary["solver_reason"]
 
 
@@ -96,8 +96,8 @@ def test_auto_takes_hsvi_for_rock_sample_11_11():
     """270,336 flat states: beyond the interpreter's enumeration, but the effects draw
     no random numbers, so the compiled kernels build the flat model."""
     from ipu.testing import load
-    solver, why = plan_cmd.auto_solver(load("tasks/rock_sample.yaml", n=11, k=11))
-    assert solver == "hsvi" and "10^5.7" in why
+    offer = solver("hsvi").offer(load("tasks/rock_sample.yaml", n=11, k=11))
+    assert offer.takes and "10^5.7" in offer.reason
 
 
 @pytest.mark.slow

@@ -11,7 +11,7 @@ from ipu.compiler import check_task, compile_task
 from ipu.dsl import load_task_file
 from ipu.runtime.particles import initial_particles
 
-QUICK = ["--length", "4", "--width", "4", "--particles", "100", "--iterations", "3"]
+QUICK = ["--solver", "pgi", "--length", "4", "--width", "4", "--particles", "100", "--iterations", "3"]
 
 
 pytestmark = pytest.mark.usefixtures("isolated_cache")
@@ -111,7 +111,8 @@ def test_a_stochastic_plan_reports_a_value_its_policy_earns(tmp_path, capsys):
     # cups in turn: 10·(1 + 0.9 + 0.81)/3. The search's own figure is measured on the
     # noise it fitted; the reported one on fresh episodes, with its standard error.
     out = tmp_path / "cups.json"
-    assert main(["plan", "tests/runtime/tasks/cups.yaml", "--evaluation", "rollout",
+    assert main(["plan", "tests/runtime/tasks/cups.yaml", "--solver", "pgi",
+                 "--evaluation", "rollout",
                  "--length", "6", "--width", "4", "--particles", "300", "--iterations", "6",
                  "--json", "-o", str(out)]) == 0
     summary = json.loads(capsys.readouterr().out)

@@ -23,8 +23,8 @@ def policy(tmp_path_factory, shared_cache):
     path = folder / "p.json"
     os.environ["IPU_CACHE_DIR"] = str(shared_cache)
     try:
-        assert main(["plan", "tasks/box_stacking.yaml", "-p", "boxes=3", "-o", str(path),
-                     "--json"]) == 0
+        assert main(["plan", "tasks/box_stacking.yaml", "-p", "boxes=3", "--solver", "pgi",
+                     "-o", str(path), "--json"]) == 0
     finally:
         del os.environ["IPU_CACHE_DIR"]
     return path
@@ -183,9 +183,9 @@ def test_ctrl_c_during_a_trial_sends_the_arm_home_and_keeps_the_log(policy, tmp_
 def lay_out_as_a_robot(bridge, policy, tamper=None):
     """Set up a bridge that does not offer "scene" (as a real robot's) with the world
     the trial expects, the way its owner would; ``tamper(specs, places)`` changes it."""
-    from ipu.cli.plan_cmd import load_policy_model
-    from ipu.cli.pymunk_world import scene_of
-    from ipu.cli.run_cmd import true_state
+    from ipu.app.policies import load_policy_model
+    from ipu.app.pymunk_world import scene_of
+    from ipu.app.worlds import true_state
     from ipu.compiler.world_state import WorldMap
     from ipu.hardware.tcp_arm import TcpArm
     _, _, model = load_policy_model(str(policy), None, None)

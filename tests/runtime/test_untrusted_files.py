@@ -81,6 +81,8 @@ def test_a_policy_with_observations_cut_short_is_refused(policy, capsys):
 
 @pytest.mark.parametrize("change, words", [
     (lambda d: d.pop("solver"), ["solver: Field required"]),
+    (lambda d: d.update(version=True), ["policy format version True"]),     # true == 1
+    (lambda d: d.update(version=1.0), ["policy format version 1.0"]),
     (lambda d: d["graph"].update(nodes=[]), ["graph.nodes"]),
     (lambda d: d["graph"].update(nodes=d["graph"]["nodes"][:7]), ["graph.nodes", "7 nodes"]),
     (lambda d: d["graph"]["nodes"][3].update(action="2"), ["graph.nodes[3].action"]),
@@ -107,6 +109,7 @@ def test_parameters_restored_from_a_policy_say_where_they_came_from(policy, caps
 
 
 @pytest.mark.parametrize("change, words", [
+    (lambda d: d.update(version=True), ["not an ipu knowledge file"]),
     (lambda d: d.update(trials="x"), ["trials"]),
     (lambda d: d.update(marginals={"unknown_1.coin": {"0": 0.7, "1": 0.7}}), ["sum to 1.4"]),
     (lambda d: d.update(marginals={"unknown_1.coin": {"9": 1.0}}), ["'9' is not a value"]),

@@ -204,7 +204,8 @@ def test_a_task_without_a_world_plans_and_runs(tmp_path, shared_cache, monkeypat
     assert answer.status_code == 400
     client.post("/api/plans", json={"settings": SMALL | {"length": 4}})
     plan = wait(client, "/api/plans/1", lambda j: j["state"] != "running")
-    assert plan["state"] == "done" and plan["result"]["solver"] == "pgi", plan["error"]
+    # the web app plans as `ipu plan` does by default: Tiger with a horizon exactly
+    assert plan["state"] == "done" and plan["result"]["solver"] == "exact", plan["error"]
     refused = client.post("/api/trials", json={"plan": 1, "world": "pymunk"})
     assert "no world: section" in error_of(refused)["message"]
     trial = client.post("/api/trials", json={"plan": 1, "world": "model", "seed": 3}).json()

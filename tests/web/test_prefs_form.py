@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 from pydantic import ValidationError
 
-from ipu.cli.commands import param_overrides
+from ipu.app.tasks import param_overrides
 from ipu.cli.main import main
 from ipu.compiler.check import CheckOptions, check_task
 from ipu.dsl import load_task_file

@@ -3,7 +3,7 @@ ipu: 1
 task: tiny_stack
 
 imports:
-  - {from: ../lib/colors_lib.yaml, take: [color]}
+  - {from: lib/colors_lib.yaml, take: [color]}
 
 params:
   boxes: {type: int, default: 3, range: 2..4, doc: Boxes with the foundation.}

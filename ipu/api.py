@@ -1,0 +1,115 @@
+"""The Python entry points: load a task, plan it, simulate or run the plan.
+
+    import ipu
+    task = ipu.load("tasks/box_stacking.yaml", boxes=4)
+    plan = ipu.plan(task, seed=0)
+    stats = ipu.simulate(plan, episodes=1000, seed=1)
+
+They are the command line's own code paths (``ipu.app``): the same checks, messages,
+solvers, policy files and statistics.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from ipu.app.planning import Plan, PlanRequest, plan_task
+
+
+@dataclass
+class Task:
+    """A checked and compiled task: ``checked`` is the typed task, ``model`` the
+    compiled Model the solvers take."""
+
+    path: str
+    params: dict
+    prefs: str | None
+    checked: object = field(repr=False)
+    model: object = field(repr=False)
+
+    @property
+    def name(self) -> str:
+        return self.checked.name
+
+    @property
+    def warnings(self) -> list:
+        return list(self.checked.warnings)
+
+
+def load(path, prefs=None, **params) -> Task:
+    """The task file at ``path`` with parameters set (``boxes=4``; booleans as True or
+    False), checked with the preference file ``prefs`` if given, and compiled. A
+    mistake raises TaskError (several at once: TaskErrors) with the positions and
+    hints `ipu check` prints."""
+    from ipu.app.tasks import compile_checked, load_checked
+    pairs = [f"{k}={_text(v)}" for k, v in params.items()]
+    _, checked = load_checked(str(path), pairs, prefs, origin="<ipu.load parameters>")
+    return Task(str(path), dict(params), prefs, checked,
+                compile_checked(checked, str(path), prefs))
+
+
+def plan(task: Task, solver: str = "auto", seed: int = 0, trials: int | None = None,
+         **options) -> Plan:
+    """Plan ``task`` with ``solver`` (a name of ``ipu.solvers()``, or "auto": the first
+    that takes the task, the reason in ``plan.reason``). ``options`` are settings by
+    name, as `ipu plan` takes them (``width=15``, ``time_limit=30``,
+    ``time_per_step=0.5``, ...). Raises SolverRefused (``message``, ``hint``) for a
+    request the solver cannot serve, TypeError for an option no solver has."""
+    known = option_names()
+    unknown = sorted(set(options) - known)
+    if unknown:
+        raise TypeError(f"unknown option{'s' * (len(unknown) > 1)} {', '.join(unknown)}; "
+                        f"the solvers' options are {', '.join(sorted(known))} (task "
+                        "parameters go to ipu.load)")
+    request = PlanRequest(task.path, solver, {"seed": seed, **options}, trials, task.prefs)
+    return plan_task(task.model, task.checked, request)
+
+
+def simulate(plan: Plan, episodes: int = 1000, seed: int = 0,
+             time_per_step: float | None = None, trials_per_step: int | None = None):
+    """Statistics of ``episodes`` episodes of the plan in its task's model, as
+    `ipu simulate` reports them: ``mean_discounted_reward``, ``ci95_discounted_reward``,
+    ``success_rate``, ``mean_actions``, ``constraint_rate``, ... (``as_dict()``)."""
+    from ipu.app.simulation import simulate_policy
+    return simulate_policy(plan.model, plan.document, plan.graph, episodes, seed,
+                           time_per_step, trials_per_step)
+
+
+def run(plan: Plan, world: str = "model", seed: int = 0, hidden: str = "",
+        on_step=None):
+    """One trial of the plan in ``world`` ("model", "pymunk" or "tcp://HOST:PORT"),
+    questions answered by the world's truth, hidden values sampled or set by
+    ``hidden`` ("unknown_1.coin=1,..."). Returns the trial (``success``, ``actions``,
+    ``steps``: the log's records, ``stopped``: why a world stopped it)."""
+    from ipu.app.simulation import policy_of
+    from ipu.app.worlds import make_world, true_state
+    from ipu.runtime.execute import TruthfulUser, execute
+    model = plan.model
+    state = true_state(model, hidden, seed)
+    target = make_world(world, model, state, seed)
+    try:
+        return execute(model, policy_of(model, plan.document, plan.graph, seed), target,
+                       TruthfulUser(), plan.settings, seed, on_step=on_step,
+                       replan_exact=plan.solver == "exact")
+    finally:
+        close = getattr(getattr(target, "arm", None), "close", None)
+        if close:
+            close()
+
+
+def solvers() -> dict:
+    """name -> one line on what the solver does."""
+    from ipu.runtime.solvers import REGISTRY
+    return {name: s.summary for name, s in REGISTRY.items()}
+
+
+def option_names() -> set[str]:
+    """Every settings field of a registered solver: what ``plan`` takes as options."""
+    import dataclasses
+
+    from ipu.runtime.solvers import REGISTRY
+    return {f.name for s in REGISTRY.values() for f in dataclasses.fields(s.settings_type)}
+
+
+def _text(value) -> str:
+    return str(value).lower() if isinstance(value, bool) else str(value)

@@ -1,0 +1,5 @@
+ipu-prefs: 1
+task: tiny_stack
+constraints:
+  - name: null
+    holds: all(b.level < 2 for b in box)
