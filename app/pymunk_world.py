@@ -62,3 +62,16 @@ class Frames:
     def save(self, path) -> None:
         from ipu.hardware import save
         save(self.images, path)
+
+
+def state_picture(model, state, caption: str = ""):
+    """A picture (PIL image) of a model state as the task's world: section lays its
+    bodies out, drawn without running the physics (the state says where each body
+    rests), so that it shows what the model believes, not what a world made of it."""
+    from ipu.compiler.world_state import WorldMap
+    from ipu.hardware import draw
+    world_map = WorldMap(model.task)
+    specs, places, settings = scene_of(model.task.world, world_map.bodies(state),
+                                       world_map.unit)
+    snapshot = BoxWorld(specs, places, settings).snapshot()
+    return draw(snapshot, caption, storage_x=settings.storage_x)

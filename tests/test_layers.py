@@ -19,6 +19,7 @@ FORBIDDEN = {
     "lab": {"cli", "web"},
     "experiments": {"cli", "web", "lab"},
     "bench": {"cli", "web"},
+    "ipu": {"cli", "web", "lab"},       # the Python API, ipu.testing and ipu.gym
 }
 
 
