@@ -31,7 +31,10 @@ from .codegen import CODEGEN_VERSION
 KERNELS, META = "kernels.py", "meta.json"
 # The modules whose text decides what the generated code does; an entry built by
 # another version of any of them is stale even if nobody bumped CODEGEN_VERSION.
-_GENERATORS = ("codegen.py", "interpret.py", "layout.py", "observations.py", "bounds.py")
+_GENERATORS = ("codegen.py", "codegen_emit.py", "codegen_text.py", "codegen_facts.py",
+               "codegen_expressions.py", "codegen_statements.py", "codegen_channels.py",
+               "codegen_kernels.py", "codegen_prelude.py", "kernel_prelude.py",
+               "interpret.py", "layout.py", "observations.py", "bounds.py")
 
 
 def cache_root() -> Path:

@@ -10,7 +10,9 @@ import numpy as np
 import pytest
 
 from ipu.compiler import check_task
-from ipu.compiler.codegen import PRELUDE, comment, generate, literal, safe
+from ipu.compiler.codegen import generate
+from ipu.compiler.codegen_prelude import PRELUDE
+from ipu.compiler.codegen_text import comment, literal, safe
 from ipu.dsl import load_task_file
 
 from kernel_diff import ROOT, numpy_walk

@@ -1,6 +1,7 @@
 """The arithmetic of generated code against Python's, operator by operator.
 
-The helpers of the generated module (codegen.PRELUDE) and numba's own `//`, `%` and
+The helpers of the generated module (compiler/kernel_prelude.py, as
+codegen_prelude.PRELUDE gives them) and numba's own `//`, `%` and
 comparisons (used where a divisor is known not to be 0) must compute what
 ``evaluate.arithmetic`` and ``evaluate.builtin`` compute, faults included. The whole
 chain is also checked end to end on tests/compiler/tasks/arithmetic.yaml (one of the
@@ -15,7 +16,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numba import njit
 
-from ipu.compiler.codegen import PRELUDE
+from ipu.compiler.codegen_prelude import PRELUDE
 from ipu.compiler.evaluate import EvalError, arithmetic, builtin
 from ipu.compiler.interpret import noisy, pick
 

@@ -129,6 +129,14 @@ def test_the_hash_covers_text_parameters_preferences_and_version():
                 task_hash("text", {"a": 1, "b": 2.5}, extra=[1])}) == 6
 
 
+def test_the_generator_digest_reads_every_code_generation_module():
+    from ipu.compiler import cache
+    compiler = ROOT / "compiler"
+    generators = {p.name for p in compiler.glob("codegen*.py")} | {"kernel_prelude.py"}
+    assert generators <= set(cache._GENERATORS)
+    assert all((compiler / name).is_file() for name in cache._GENERATORS)
+
+
 def test_preferences_change_the_hash_even_without_their_text(pairs):
     from ipu.compiler import CheckOptions, check_task
     from ipu.compiler.model import hash_of
