@@ -12,7 +12,8 @@ from . import ir, text
 from .declare import head_name, param_type
 from .effects import EffectTyper, check_probabilities, effect_ctx
 from .errors import CheckError, Diagnostics, DomainError, TypeMismatchError, UnknownNameError
-from .typecheck import Ctx, Typer, a_type, hidden_read, suggest
+from .symbols import Ctx, suggest
+from .typecheck import Typer, a_type, hidden_read
 from .types import BOOL, FLOAT, INT, Ty
 
 

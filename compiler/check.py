@@ -22,7 +22,8 @@ from .ground import (MAX_GROUND_ACTIONS, MAX_STATE_SLOTS, ground_actions, hidden
 from .objects import build_objects, resolve_domains
 from .observations import build_alphabet
 from .lint import task_warnings
-from .typecheck import Ctx, Symbols, Typer, children, hidden_read, properties_hint, suggest
+from .symbols import Ctx, Symbols, suggest
+from .typecheck import Typer, children, hidden_read, properties_hint
 from .world import declare_world
 from .types import BOOL, FLOAT, INT, obj
 

@@ -12,7 +12,8 @@ from ipu.dsl.errors import TaskError
 from . import ir, text
 from .errors import (CheckError, Diagnostics, DomainError, ParameterError, TypeMismatchError,
                      UnknownNameError)
-from .typecheck import Ctx, DerivedSig, Symbols, Typer, a_type, suggest
+from .symbols import Ctx, DerivedSig, Symbols, suggest
+from .typecheck import Typer, a_type
 from .types import BOOL, FLOAT, INT, Ty, enum
 
 SECTIONS = {"static": (False, "observable"), "hidden": (False, "hidden"),

@@ -9,7 +9,8 @@ from ipu.dsl import ast
 
 from . import ir, text
 from .errors import CheckError, DomainError, EffectError, TypeMismatchError, UnknownNameError
-from .typecheck import Ctx, Typer, a_type, suggest
+from .symbols import Ctx, suggest
+from .typecheck import Typer, a_type
 from .types import FLOAT, INT
 
 

@@ -8,7 +8,7 @@ import math
 from . import ir
 from .errors import GroundingError
 from .evaluate import Env, EvalError, NotConstant, evaluate
-from .typecheck import Symbols
+from .symbols import Symbols
 
 MAX_GROUND_ACTIONS = 100_000
 MAX_STATE_SLOTS = 100_000

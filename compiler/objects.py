@@ -12,7 +12,8 @@ from . import ir, text
 from .declare import PropDraft
 from .errors import (CheckError, Diagnostics, DomainError, GroundingError, PriorError,
                      UnknownNameError)
-from .typecheck import Ctx, Symbols, Typer, properties_hint, suggest
+from .symbols import Ctx, Symbols, suggest
+from .typecheck import Typer, properties_hint
 from .types import BOOL, FLOAT, INT
 
 PRIOR_TOLERANCE = 1e-9

@@ -19,7 +19,8 @@ from ipu.dsl.errors import TaskError
 from . import ir, text
 from .errors import CheckError, Diagnostics, DomainError, TypeMismatchError, UnknownNameError
 from .evaluate import Env, EvalError, evaluate
-from .typecheck import Ctx, Typer, a_type, suggest
+from .symbols import Ctx, suggest
+from .typecheck import Typer, a_type
 from .types import FLOAT, INT
 
 FACTS = ("tower_level", "left_edge", "fell_from")
