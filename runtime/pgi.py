@@ -27,6 +27,7 @@ OBJECTIVES = {"reward": passes.REWARD, "constraint": passes.LEXICOGRAPHIC,
 
 
 EVALUATIONS = ("auto", "rollout", "exact")
+MAX_RESTARTS = 3                     # constraint objective: fresh graphs when none keeps it
 AUTO_FLAT_STATES = 2_000             # auto: exact evaluation up to this many flat states
 EXACT_STATES = 50_000                # --evaluation exact: at most this many
 
@@ -93,9 +94,10 @@ class PlanResult:
     converged: bool
     plan_s: float
     history: list = field(default_factory=list)      # (iteration, value, cvalue, changed)
-    fell_back: bool = False                          # constraints unsatisfiable: reward used
+    fell_back: bool = False                          # no graph found keeps the constraints
     evaluation: str = "rollout"                      # how node values were computed
     timed_out: bool = False                          # stopped by settings.time_limit
+    restarts: int = 0                                # constraint objective: new graphs
 
 
 def plan_pgi(model, settings: PGISettings, progress=None, initial=None) -> PlanResult:
@@ -132,7 +134,7 @@ def plan_pgi(model, settings: PGISettings, progress=None, initial=None) -> PlanR
     rng = np.random.default_rng(settings.seed)
     graph = initial_graph(model, S0, settings, periodic, rng)
     objective = OBJECTIVES[settings.objective]
-    best, best_key, history, stall, infeasible, fell_back = graph.copy(), None, [], 0, 0, False
+    best, best_key, history, stall, infeasible, restarts = graph.copy(), None, [], 0, 0, 0
     runner_up: dict = {}                 # (layer, node) -> its second-best action
     p = planner_for(model)
     has_goal = bool(getattr(model, "has_goal", True))
@@ -152,8 +154,17 @@ def plan_pgi(model, settings: PGISettings, progress=None, initial=None) -> PlanR
             progress(it, value, cvalue, time.perf_counter() - start)
         if objective != passes.REWARD and cvalue <= 0:
             infeasible += 1
-            if infeasible >= settings.fallback_after:
-                objective, fell_back, best_key = passes.REWARD, True, None
+            if infeasible >= settings.fallback_after and restarts < MAX_RESTARTS \
+                    and it < settings.iterations:
+                # No particle keeps the constraints through this graph: a local search
+                # from it has nothing to climb, so start again from another random
+                # graph (turning to reward for good, as the thesis does, gave up on
+                # feasible constraints). After MAX_RESTARTS the search goes on where it
+                # is, which with no constraint value anywhere is a search for reward.
+                graph, infeasible, stall = initial_graph(model, S0, settings, periodic,
+                                                         rng), 0, 0
+                runner_up.clear()
+                restarts += 1
                 continue
         gain = value - history[-2][1] if len(history) > 1 else np.inf
         stall = stall + 1 if abs(gain) < settings.epsilon else 0
@@ -165,8 +176,10 @@ def plan_pgi(model, settings: PGISettings, progress=None, initial=None) -> PlanR
             break
     value, cvalue = best_key[1], best_key[0]
     measure_reach(model, best, S0, W0, settings.seed, periods)
+    fell_back = objective != passes.REWARD and cvalue <= 0
     return PlanResult(best, value, cvalue, len(history), converged,
-                      time.perf_counter() - start, history, fell_back, timed_out=timed_out)
+                      time.perf_counter() - start, history, fell_back, timed_out=timed_out,
+                      restarts=restarts)
 
 
 def require_a_legal_action(model, settings, initial=None) -> None:

@@ -77,8 +77,14 @@ class CPGISolver(PGISolver):
 def _result_notes(settings: PGISettings, result) -> list[str]:
     notes = []
     if result.fell_back:
-        notes.append("no policy found that meets every constraint; planned by reward "
-                     "instead (the thesis' fallback)")
+        notes.append(f"no graph found keeps the constraints in any trial (after "
+                     f"{result.restarts} fresh start{'s' * (result.restarts != 1)}); the "
+                     "plan is the best by reward, and the constraints were not shown "
+                     "impossible")
+    elif result.restarts:
+        notes.append(f"the first graph{'s' * (result.restarts != 1)} kept the constraints "
+                     f"in no trial: {result.restarts} fresh start"
+                     f"{'s' * (result.restarts != 1)} before one did")
     if result.evaluation == "exact":
         notes.append("node values computed exactly over the task's flat model")
     if result.timed_out:

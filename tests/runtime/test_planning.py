@@ -86,6 +86,19 @@ def test_colour_constraint_is_met_when_it_can_be(box_model, yellow):
     assert stats.constraint_rate == 1.0 and stats.success_rate == 1.0
 
 
+@pytest.mark.parametrize("fixed", [4, pytest.param(5, marks=pytest.mark.slow)])
+def test_a_feasible_constraint_is_never_given_up_for_reward(box_model, fixed):
+    # Thesis E10: six boxes, box j on level j for j = 1..fixed. The constraint can
+    # always be kept, yet one seed's first graphs keep it for no particle: the thesis'
+    # rule would turn to reward after three such iterations and keep it in 0% of
+    # trials. Every seed must end with a graph that keeps it.
+    model = box_model(boxes=6, prefs="tasks/prefs/fixed_first_boxes.yaml",
+                      fixed_boxes=fixed)
+    for seed in range(10):
+        plan = plan_pgi(model, PGISettings(seed=seed, iterations=5, objective="constraint"))
+        assert not plan.fell_back and plan.constraint_value > 0, seed
+
+
 def test_impossible_colour_constraint_falls_back_to_reward(box_model):
     model = box_model(boxes=6, prefs="tasks/prefs/no_yellow_on_level_1.yaml", yellow_boxes=5)
     assert model  # five movable boxes, all yellow: level 1 must hold a yellow box
