@@ -87,10 +87,12 @@ MAX_DEPTH = 1_000             # steps searched in a task without a horizon
 
 class CompiledExactSolver:
     """ExactSolver's search in numba (runtime/exact_search.py) for a compiled Model: the
-    same values, found modulo swaps of interchangeable objects (compiler/symmetry.py);
+    same values, found modulo swaps of interchangeable objects (compiler/symmetry.py)
+    and, with ``prune``, by branch and bound on the value were the hidden values known;
     ``result.policy`` holds the beliefs the optimal policy reaches."""
 
-    def __init__(self, model, max_beliefs: int = 20_000_000, symmetry: bool = True):
+    def __init__(self, model, max_beliefs: int = 20_000_000, symmetry: bool = True,
+                 prune: bool = True):
         if model.n_uniforms:
             raise NotDeterministic("the exact solver needs a task whose steps draw no random "
                                    "numbers (a deterministic model)")
@@ -101,6 +103,9 @@ class CompiledExactSolver:
         self.m, self.max_beliefs = model, max_beliefs
         self.planner = planner_for(model)
         self.memo = Dict.empty(types.UniTuple(types.int64, 2), types.UniTuple(types.float64, 2))
+        # a state's key -> its value were its hidden values known (the bound)
+        self.known = Dict.empty(types.UniTuple(types.int64, 2), types.float64)
+        self.prune = prune
         self.reading = key_reading(model, symmetry)
         self.depth = model.horizon + 1 if model.horizon else MAX_DEPTH
 
@@ -124,7 +129,7 @@ class CompiledExactSolver:
         value, status, fault = exact_search.solve(
             self.planner.kernel_table, np.ascontiguousarray(states, np.int32),
             np.ascontiguousarray(weights), float(self.m.discount), self.m.n_actions,
-            self.max_beliefs, self.depth, self.memo, *self.reading)
+            self.max_beliefs, self.depth, self.memo, self.known, self.prune, *self.reading)
         if status == exact_search.ABORTED:
             raise TooBig(f"more than {self.max_beliefs:,} beliefs; the task is too big "
                          "for the exact solver", "make the task smaller, or plan with "
@@ -151,8 +156,9 @@ class CompiledExactSolver:
             if key in policy:
                 continue
             best, best_a, kids, chance = 0.0, -1, {}, {}
+            skip = self._worse_actions(ids, s)
             for a in range(self.m.n_actions):
-                if not self.planner._legal_all(s, a):
+                if skip[a] or not self.planner._legal_all(s, a):
                     continue
                 q, a_kids, a_chance, children = self._q(ids, s, a)
                 if best_a < 0 or q > best + 1e-12:
@@ -161,6 +167,21 @@ class CompiledExactSolver:
                 todo.extend(chosen)
             policy[key], values[key], chances[key] = (best_a, kids), best, chance
         return ExactResult(value, policy, root, len(self.memo), values, chances)
+
+    def _worse_actions(self, ids, s):
+        """The actions whose bound is below the belief's value: the search left their
+        outcomes unsearched, and they cannot be optimal (the belief's value is a memo
+        hit; the margin is far above rounding and far below any real difference)."""
+        if not self.prune:
+            return np.zeros(self.m.n_actions, bool)
+        from . import exact_search
+        w = np.ascontiguousarray(self.weights[ids])
+        value = self._value(s, w)
+        bound = exact_search.action_bounds(
+            self.planner.kernel_table, np.ascontiguousarray(s, np.int32), w,
+            float(self.m.discount), self.m.n_actions, self.max_beliefs, self.depth,
+            self.known, *self.reading)
+        return bound < value - 1e-9
 
     def _q(self, ids, s, a):
         u = np.zeros((len(s), max(1, self.m.n_uniforms)))

@@ -13,6 +13,13 @@ members of every class of interchangeable objects (compiler/symmetry.py) in an o
 of their own, so that beliefs differing by a swap of such objects mostly share one
 entry (``belief_key``).
 
+The search is branch and bound: an action's outcomes are bounded by their values were
+the hidden values known (``full_information_value``, an exhaustive search over single
+states, memoised apart, far smaller than the belief search: 42,184 states against
+2,662,123 beliefs for box stacking's 10 boxes), actions are tried best bound first and
+those whose bound cannot beat the best value found are not searched. Every memoised
+value stays exact.
+
 Like runtime/passes.py these functions take the task's kernel table and are compiled
 once for all tasks (``runtime/precompile.py`` compiles them at install).
 """
@@ -156,10 +163,232 @@ def _legal_everywhere(kernels, states, k, a):
 
 
 @njit(cache=True)
-def solve(kernels, states, w0, gamma, n_actions, limit, max_depth, memo, free, members,
-          cls_start, act_member, swap_to):
+def _state_key(state, free, members, cls_start, sig, order):
+    """The key of one state modulo swaps (its weight left out: the full-information value
+    does not depend on it): the state read with each class's members sorted by a hash
+    of their values. Members with equal hashes have equal values, so this is a
+    canonical form. ``sig`` and ``order`` are scratch, one entry per member."""
+    n_members = members.shape[0]
+    for m in range(n_members):
+        h = np.uint64(0x51AF)
+        for slot in members[m]:
+            if slot >= 0:
+                h = _absorb(h, state[slot], np.uint64(0x9E3779B97F4A7C15))
+        sig[m] = h
+        order[m] = m
+    for c in range(cls_start.shape[0] - 1):
+        for x in range(cls_start[c] + 1, cls_start[c + 1]):        # insertion sort
+            y = x
+            while y > cls_start[c] and sig[order[y - 1]] > sig[order[y]]:
+                order[y - 1], order[y] = order[y], order[y - 1]
+                y -= 1
+    salt1, salt2 = np.uint64(0x632BE59BD9B4E019), np.uint64(0x8CB92BA72F3D8DD7)
+    h1, h2 = np.uint64(5), np.uint64(6)
+    for slot in free:
+        h1, h2 = _absorb(h1, state[slot], salt1), _absorb(h2, state[slot], salt2)
+    for j in range(n_members):
+        for slot in members[order[j]]:
+            if slot >= 0:
+                h1, h2 = _absorb(h1, state[slot], salt1), _absorb(h2, state[slot], salt2)
+    return (np.int64(_mix(h1)), np.int64(_mix(h2 ^ np.uint64(0xFF51AFD7ED558CCD))))
+
+
+@njit(cache=True)
+def full_information_value(kernels, state, gamma, n_actions, limit, max_depth, known,
+                           free, members, cls_start, act_member, swap_to):
+    """V*(state): the optimal value of ``state`` when its hidden values are known (a
+    belief of that one state), filling ``known`` (its key modulo swaps -> value) with
+    every state the search reaches; returns (value, status). An exhaustive depth-first
+    search like ``solve``'s, simpler because a single state has one outcome per action."""
+    S = state.shape[0]
+    D = max_depth + 1
+    rows = np.empty((D + 1, 1, S), np.int32)
+    action = np.full(D, -1, np.int64)
+    best = np.zeros(D)
+    have = np.zeros(D, np.bool_)            # an action of frame d has been valued
+    reward = np.zeros(D)                    # the reward of the step into frame d + 1
+    keys = np.empty((D, 2), np.int64)
+    rep = np.empty((D, members.shape[0]), np.int64)
+    ids = np.zeros(1, np.int64)
+    no_weight = np.zeros(1, np.uint64)
+    sig = np.empty(members.shape[0], np.uint64)
+    by_sig = np.empty(members.shape[0], np.int64)
+    u = np.zeros(1)
+    rows[0, 0] = state
+    d = 0
+    entering, value = True, 0.0
+    while True:
+        if entering:
+            entering = False
+            k = _state_key(rows[d, 0], free, members, cls_start, sig, by_sig)
+            if k in known:
+                value = known[k]
+                d -= 1
+                if d < 0:
+                    return value, RUNNING
+                q = reward[d] + gamma * value
+                if not have[d] or q > best[d]:
+                    best[d], have[d] = q, True
+            elif len(known) >= limit:
+                return 0.0, ABORTED
+            else:
+                keys[d, 0], keys[d, 1] = k
+                sig_all = _signatures(rows[d], ids, no_weight, members)
+                representatives(rows[d], ids, no_weight, members, cls_start, sig_all, rep[d])
+                action[d], best[d], have[d] = -1, 0.0, False
+        a = action[d] + 1
+        while a < n_actions and (_mirrored(a, act_member, swap_to, rep[d]) or
+                                 not legal(kernels, rows[d, 0], a)):
+            a += 1
+        if a == n_actions:
+            value = best[d]
+            known[(keys[d, 0], keys[d, 1])] = value
+            d -= 1
+            if d < 0:
+                return value, RUNNING
+            q = reward[d] + gamma * value
+            if not have[d] or q > best[d]:
+                best[d], have[d] = q, True
+            continue
+        action[d] = a
+        o, r, status = step(kernels, rows[d, 0], a, rows[d + 1, 0], u)
+        if status < 0:
+            return 0.0, FAULT
+        if status != RUNNING:
+            if not have[d] or r > best[d]:
+                best[d], have[d] = r, True
+            continue
+        if d + 1 >= D:
+            return 0.0, TOO_DEEP
+        reward[d] = r
+        d += 1
+        entering = True
+
+
+@njit(cache=True)
+def _known_value(kernels, state, gamma, n_actions, limit, max_depth, known, free,
+                 members, cls_start, act_member, swap_to, sig, by_sig):
+    """V*(state) from ``known``, searched on a miss; +inf when that search cannot
+    finish (too deep, too big, a fault on a branch the belief may never take): an
+    infinite bound prunes nothing, so the belief search stays exact."""
+    k = _state_key(state, free, members, cls_start, sig, by_sig)
+    if k in known:
+        return known[k]
+    value, status = full_information_value(kernels, state, gamma, n_actions,
+                                           limit, max_depth, known, free, members,
+                                           cls_start, act_member, swap_to)
+    return value if status == RUNNING else np.inf
+
+
+@njit(cache=True)
+def _step_all(kernels, rows, ids, k, w0, a, outs, obs, running, u):
+    """Action a in each of the first k states: outcomes, observations and whether each
+    goes on; returns (the weighted reward summed, a fault's status or RUNNING)."""
+    total = 0.0
+    for i in range(k):
+        o, r, status = step(kernels, rows[i], a, outs[i], u)
+        if status < 0:
+            return 0.0, status
+        total += w0[ids[i]] * r
+        obs[i] = o
+        running[i] = status == RUNNING
+    return total, RUNNING
+
+
+@njit(cache=True)
+def _outcome_values(kernels, outs, ids, running, k, w0, gamma, n_actions, limit, max_depth,
+                    known, free, members, cls_start, act_member, swap_to, fiv):
+    """fiv[i] = V*(outcome i) (0 for a state whose trial ended); returns the sum of
+    w_i fiv[i]. A state of weight 0 adds nothing, even an infinite bound."""
+    total = 0.0
+    sig = np.empty(members.shape[0], np.uint64)
+    by_sig = np.empty(members.shape[0], np.int64)
+    for i in range(k):
+        fiv[i] = 0.0
+        if running[i] and w0[ids[i]] > 0:
+            fiv[i] = _known_value(kernels, outs[i], gamma, n_actions, limit, max_depth,
+                                  known, free, members, cls_start, act_member, swap_to, sig,
+                                  by_sig)
+            total += w0[ids[i]] * fiv[i]
+    return total
+
+
+@njit(cache=True)
+def _upper_q(kernels, rows, ids, k, w0, mass, a, gamma, n_actions, limit, max_depth, known,
+             free, members, cls_start, act_member, swap_to, outs, obs, running, fiv, u):
+    """An admissible bound on Q(b, a): sum_i w_i (r_i + gamma V*(s_i')) / mass, the value
+    of acting with every hidden value revealed after a (revealing never hurts: the
+    belief's value is convex). Returns (bound, status)."""
+    rewards, status = _step_all(kernels, rows, ids, k, w0, a, outs, obs, running, u)
+    if status < 0:
+        return 0.0, status
+    later = _outcome_values(kernels, outs, ids, running, k, w0, gamma, n_actions, limit,
+                            max_depth, known, free, members, cls_start, act_member, swap_to,
+                            fiv)
+    return (rewards + gamma * later) / mass, RUNNING
+
+
+@njit(cache=True)
+def _rank_actions(kernels, rows, ids, k, w0, mass, gamma, n_actions, limit, max_depth,
+                  known, free, members, cls_start, act_member, swap_to, rep, prune, outs,
+                  obs, running, fiv, u, bound, ranked):
+    """The actions to search at a belief, in ``ranked``: those legal in all its states
+    and not mirroring an earlier member's, by decreasing ``bound`` (ties by index) when
+    pruning, else by index. Returns (how many, a fault's status or RUNNING)."""
+    n = 0
+    for a in range(n_actions):
+        if _mirrored(a, act_member, swap_to, rep) or not _legal_everywhere(kernels, rows, k,
+                                                                            a):
+            continue
+        ranked[n] = a
+        n += 1
+        if prune:
+            bound[a], status = _upper_q(kernels, rows, ids, k, w0, mass, a, gamma, n_actions,
+                                        limit, max_depth, known, free, members, cls_start,
+                                        act_member, swap_to, outs, obs, running, fiv, u)
+            if status < 0:
+                return n, status
+    if prune and n > 1:
+        by_bound = np.argsort(-bound[ranked[:n]], kind="mergesort")
+        ranked[:n] = ranked[:n][by_bound]
+    return n, RUNNING
+
+
+@njit(cache=True)
+def action_bounds(kernels, states, w0, gamma, n_actions, limit, max_depth, known, free,
+                  members, cls_start, act_member, swap_to):
+    """The bound on Q(b, a) of every action legal in all ``states`` (weights ``w0``), -inf
+    for the others, mirrored ones included: what ``CompiledExactSolver`` needs to skip,
+    when it reads the optimal policy, the actions the search proved worse."""
+    k, S = states.shape
+    ids = np.arange(k)
+    outs = np.empty((k, S), np.int32)
+    obs = np.empty(k, np.int64)
+    running = np.zeros(k, np.bool_)
+    fiv = np.zeros(k)
+    u = np.zeros(1)
+    bound = np.full(n_actions, -np.inf)
+    mass = w0.sum()
+    for a in range(n_actions):
+        if _legal_everywhere(kernels, states, k, a):
+            bound[a], status = _upper_q(kernels, states, ids, k, w0, mass, a, gamma,
+                                        n_actions, limit, max_depth, known, free, members,
+                                        cls_start, act_member, swap_to, outs, obs, running,
+                                        fiv, u)
+            if status < 0:
+                bound[a] = np.inf
+    return bound
+
+
+TIE = 1e-12                   # an action must be better by more than this to be taken
+
+
+@njit(cache=True)
+def solve(kernels, states, w0, gamma, n_actions, limit, max_depth, memo, known, prune,
+          free, members, cls_start, act_member, swap_to):
     """The optimal value of the belief of all ``states`` (weights ``w0``), filling
-    ``memo`` (a belief's key -> (value, action)); returns (value, status, fault).
+    ``memo`` (a belief's key -> (value, action)) and, when pruning, ``known`` (a state's
+    key -> V*, full_information_value); returns (value, status, fault).
     ``free``, ``members`` and ``cls_start`` say how states are read for the key
     (belief_key): the slots outside any class, each member's slots, and where each
     class of interchangeable objects starts in ``members``. ``act_member[a]`` is the
@@ -171,23 +400,39 @@ def solve(kernels, states, w0, gamma, n_actions, limit, max_depth, memo, free, m
     sum_o P(o | b, a) (r + gamma V(b_o)), searched depth first. numba cannot cache a
     recursive function, so the recursion is a loop over frames, one per depth; frame d
     holds its belief (the first n[d] rows of ids/beliefs), the action being tried,
-    where the grouping of its outcomes by observation has got to, and sums so far."""
+    where the grouping of its outcomes by observation has got to, and sums so far.
+
+    With ``prune``, branch and bound: a belief's actions are tried best bound first
+    (_upper_q, the value were the hidden values revealed after the action), an action
+    whose bound is no better than the best value found is not searched, and an action
+    under way is dropped as soon as its bound, tightened by the exact values of the
+    outcomes searched so far, falls to the best. The memo holds exact values only,
+    so a belief's value does not depend on where the search met it."""
     P, S = states.shape
     D = max_depth + 1
+    A = n_actions
     ids = np.empty((D, P), np.int64)
     beliefs = np.empty((D, P, S), np.int32)
     outs = np.empty((D, P, S), np.int32)
     obs = np.empty((D, P), np.int64)
     running = np.zeros((D, P), np.bool_)
     order = np.empty((D, P), np.int64)
+    fiv = np.zeros((D, P))                 # V* of each outcome of the action under way
     n = np.zeros(D, np.int64)
     mass = np.zeros(D)
+    bound = np.zeros((D, A))               # the bound on each action's Q
+    ranked = np.zeros((D, A), np.int64)    # the actions to search, in order
+    n_ranked = np.zeros(D, np.int64)
+    rank = np.zeros(D, np.int64)           # the position in ranked of the action under way
     action = np.zeros(D, np.int64)
+    dropped = np.zeros(D, np.bool_)        # the action under way was shown no better
     group = np.zeros(D, np.int64)          # the next outcome of order[d] to group
     q = np.zeros(D)
+    upper = np.zeros(D)                    # the bound on q[d], tightened as children return
     best = np.zeros(D)
     best_a = np.zeros(D, np.int64)
     pending = np.zeros(D)                  # P(o | b, a) of the child being searched
+    pending_bound = np.zeros(D)            # its part of upper[d] (before gamma)
     keys = np.empty((D, 2), np.int64)
     rep = np.empty((D, members.shape[0]), np.int64)
     u = np.zeros(1)
@@ -198,57 +443,69 @@ def solve(kernels, states, w0, gamma, n_actions, limit, max_depth, memo, free, m
     beliefs[0] = states
     n[0], mass[0] = P, w0.sum()
     d = 0
-    entering = True
-    returned = 0.0
+    entering, returning = True, False
+    value = 0.0
     while True:
         if entering:
+            entering = False
             # the members' signatures order the key and, on a miss, find the mirrors
             sig = _signatures(beliefs[d, :n[d]], ids[d, :n[d]], wbits, members)
             k = belief_key(beliefs[d, :n[d]], ids[d, :n[d]], wbits, free, members, cls_start,
                            sig)
             if k in memo:
-                returned = memo[k][0]
-                entering = False
-                d -= 1
-                if d < 0:
-                    return returned, RUNNING, 0
-                q[d] += gamma * pending[d] * returned
-                continue
-            if len(memo) >= limit:
-                return 0.0, ABORTED, 0
-            keys[d, 0], keys[d, 1] = k
-            representatives(beliefs[d, :n[d]], ids[d, :n[d]], wbits, members, cls_start, sig,
-                            rep[d])
-            best[d], best_a[d], action[d] = 0.0, -1, -1
-            group[d] = n[d]                 # no action under way: take the next one
-        entering = False
+                value = memo[k][0]
+                returning = True
+            else:
+                if len(memo) >= limit:
+                    return 0.0, ABORTED, 0
+                keys[d, 0], keys[d, 1] = k
+                representatives(beliefs[d, :n[d]], ids[d, :n[d]], wbits, members, cls_start,
+                                sig, rep[d])
+                n_ranked[d], status = _rank_actions(
+                    kernels, beliefs[d], ids[d], n[d], w0, mass[d], gamma, A, limit,
+                    max_depth, known, free, members, cls_start, act_member, swap_to, rep[d],
+                    prune, outs[d], obs[d], running[d], fiv[d], u, bound[d], ranked[d])
+                if status < 0:
+                    return 0.0, FAULT, status
+                best[d], best_a[d], action[d], rank[d] = 0.0, -1, -1, -1
+                group[d] = n[d]             # no action under way: take the next one
+        if returning:
+            returning = False
+            d -= 1
+            if d < 0:
+                return value, RUNNING, 0
+            q[d] += gamma * pending[d] * value
+            if prune:
+                upper[d] -= gamma * (pending_bound[d] - pending[d] * value)
+                if best_a[d] >= 0 and upper[d] <= best[d] + TIE:
+                    dropped[d] = True
+                    group[d] = n[d]
         k_d = n[d]
         if group[d] >= k_d:
             # the action under way (if any) is fully valued: keep the better one
-            if action[d] >= 0 and (best_a[d] < 0 or q[d] > best[d] + 1e-12):
+            if action[d] >= 0 and not dropped[d] and (best_a[d] < 0 or q[d] > best[d] + TIE):
                 best[d], best_a[d] = q[d], action[d]
-            a = action[d] + 1
-            while a < n_actions and (_mirrored(a, act_member, swap_to, rep[d]) or
-                                     not _legal_everywhere(kernels, beliefs[d], k_d, a)):
-                a += 1
-            if a == n_actions:
+            nxt = rank[d] + 1
+            if (prune and best_a[d] >= 0 and nxt < n_ranked[d]
+                    and bound[d, ranked[d, nxt]] <= best[d] + TIE):
+                nxt = n_ranked[d]           # ranked by bound: none of the rest is better
+            if nxt == n_ranked[d]:
                 memo[(keys[d, 0], keys[d, 1])] = (best[d], np.float64(best_a[d]))
-                returned = best[d]
-                d -= 1
-                if d < 0:
-                    return returned, RUNNING, 0
-                q[d] += gamma * pending[d] * returned
+                value = best[d]
+                returning = True
                 continue
-            action[d] = a
-            total = 0.0
-            for i in range(k_d):
-                o, r, status = step(kernels, beliefs[d, i], a, outs[d, i], u)
-                if status < 0:
-                    return 0.0, FAULT, status
-                total += w0[ids[d, i]] * r
-                obs[d, i] = o
-                running[d, i] = status == RUNNING
-            q[d] = total / mass[d]
+            a = ranked[d, nxt]
+            rank[d], action[d], dropped[d] = nxt, a, False
+            rewards, status = _step_all(kernels, beliefs[d], ids[d], k_d, w0, a, outs[d],
+                                        obs[d], running[d], u)
+            if status < 0:
+                return 0.0, FAULT, status
+            q[d] = rewards / mass[d]
+            if prune:
+                upper[d] = bound[d, a]
+                _outcome_values(kernels, outs[d], ids[d], running[d], k_d, w0, gamma, A,
+                                limit, max_depth, known, free, members, cls_start,
+                                act_member, swap_to, fiv[d])
             order[d, :k_d] = np.argsort(obs[d, :k_d], kind="mergesort")  # ids stay sorted
             group[d] = 0
         # the next group of outcomes with one observation that goes on: a child
@@ -267,15 +524,18 @@ def solve(kernels, states, w0, gamma, n_actions, limit, max_depth, memo, free, m
                     return 0.0, TOO_DEEP, 0
                 c = 0
                 child_mass = 0.0
+                child_bound = 0.0
                 for j in range(start, end):
                     i = order[d, j]
                     if running[d, i]:
                         ids[d + 1, c] = ids[d, i]
                         beliefs[d + 1, c] = outs[d, i]
                         child_mass += w0[ids[d, i]]
+                        child_bound += w0[ids[d, i]] * fiv[d, i]
                         c += 1
                 n[d + 1], mass[d + 1] = c, child_mass
                 pending[d] = child_mass / mass[d]
+                pending_bound[d] = child_bound / mass[d]
             start = end
         group[d] = start
         if found:

@@ -34,10 +34,14 @@ def exact_signatures() -> dict:
     from numba import types
     i64, f64 = types.int64, types.float64
     memo = types.DictType(types.UniTuple(i64, 2), types.UniTuple(f64, 2))
+    known = types.DictType(types.UniTuple(i64, 2), f64)
+    table, states, weights = types.int64[::1], types.int32[:, ::1], types.float64[::1]
+    reading = (types.int64[::1], types.int64[:, ::1], types.int64[::1], types.int64[::1],
+               types.int64[:, ::1])
     return {
-        "solve": (types.int64[::1], types.int32[:, ::1], types.float64[::1], f64, i64, i64,
-                  i64, memo, types.int64[::1], types.int64[:, ::1], types.int64[::1],
-                  types.int64[::1], types.int64[:, ::1]),
+        "solve": (table, states, weights, f64, i64, i64, i64, memo, known, types.boolean)
+        + reading,
+        "action_bounds": (table, states, weights, f64, i64, i64, i64, known) + reading,
     }
 
 

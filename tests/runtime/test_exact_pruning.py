@@ -1,0 +1,128 @@
+"""The exact search's branch and bound (runtime/exact_search.py): the bound is the
+value were the hidden values known, which is never below a belief's true value, and
+pruning with it changes which beliefs are searched, never the optimum or the policy's
+value."""
+
+import numpy as np
+import pytest
+
+from ipu.runtime import exact_search
+from ipu.runtime.exact import CompiledExactSolver, ExactSolver, TooBig, exact_graph
+
+# models the other planner tests compile too, where they cover the setting
+SETTINGS = [dict(boxes=n) for n in (2, 3, 4, 5, 6)] + [
+    dict(boxes=4, height_limit=0, questions=5), dict(boxes=4, height_limit=1, questions=0),
+    dict(boxes=4, height_limit=2, questions=5), dict(boxes=5, height_limit=1, questions=5),
+    dict(boxes=3, questions=2, height_limit=0)] + [
+    dict(boxes=4, setting="weights", cells=k) for k in (2, 3)]
+
+
+@pytest.mark.parametrize("params", SETTINGS, ids=lambda p: ",".join(
+    f"{k}={v}" for k, v in p.items()))
+def test_the_pruned_search_finds_the_unpruned_optimum(box_model, params):
+    model = box_model(**params)
+    pruned = CompiledExactSolver(model).solve()
+    plain = CompiledExactSolver(model, prune=False).solve()
+    assert pruned.value == pytest.approx(plain.value, abs=1e-9)
+    assert pruned.beliefs <= plain.beliefs
+    graph = exact_graph(pruned, model)
+    assert graph.value[0, 0] == pytest.approx(plain.value, abs=1e-9)
+
+
+def test_pruning_searches_far_fewer_beliefs(box_model):
+    model = box_model(boxes=6)
+    pruned = CompiledExactSolver(model).solve()
+    plain = CompiledExactSolver(model, prune=False).solve()
+    assert pruned.beliefs * 3 < plain.beliefs
+
+
+def _walk_beliefs(model, solver, seed, steps=6):
+    """Beliefs (ids, states) along a random walk from the prior: a random action legal
+    in every state, then a random observation's states that go on."""
+    rng = np.random.default_rng(seed)
+    ids, states = solver.root_ids, solver.root_states
+    beliefs = [(ids, states)]
+    u = np.zeros((len(states), 1))
+    for _ in range(steps):
+        legal = [a for a in range(model.n_actions) if solver.planner._legal_all(states, a)]
+        if not legal:
+            break
+        a = int(rng.choice(legal))
+        nxt, obs, _, status = model.step_batch(states, a, u[:len(states)])
+        o = rng.choice(np.unique(obs))
+        run = (obs == o) & (status == 0)
+        if not run.any():
+            break
+        ids, states = ids[run], np.ascontiguousarray(nxt[run])
+        beliefs.append((ids, states))
+    return beliefs
+
+
+@pytest.mark.parametrize("params", [dict(boxes=4), dict(boxes=5),
+                                    dict(boxes=4, height_limit=0, questions=5),
+                                    dict(boxes=4, setting="weights", cells=3)],
+                         ids=lambda p: ",".join(f"{k}={v}" for k, v in p.items()))
+def test_the_bound_is_never_below_an_actions_exact_value(box_model, params):
+    model = box_model(**params)
+    exact = CompiledExactSolver(model, prune=False)
+    exact.solve()
+    exact.root_ids = np.arange(len(exact.weights))
+    exact.root_states = _prior_states(model)
+    bounding = CompiledExactSolver(model)
+    checked = 0
+    for seed in range(6):
+        for ids, states in _walk_beliefs(model, exact, seed):
+            w = np.ascontiguousarray(exact.weights[ids])
+            bound = exact_search.action_bounds(
+                bounding.planner.kernel_table, states, w, float(model.discount),
+                model.n_actions, bounding.max_beliefs, bounding.depth, bounding.known,
+                *bounding.reading)
+            for a in range(model.n_actions):
+                if exact.planner._legal_all(states, a):
+                    q = exact._q(ids, states, a)[0]
+                    assert bound[a] >= q - 1e-9, (ids, a)
+                    checked += 1
+                else:
+                    assert bound[a] == -np.inf
+    assert checked > 50
+
+
+def _prior_states(model):
+    from ipu.runtime.prior import initial_support
+    support = initial_support(*model.prior_tables(), model.sample_initial(1, 0)[0],
+                              model.starts)
+    return np.ascontiguousarray([s for s, _ in support], np.int32)
+
+
+@pytest.mark.parametrize("params", [dict(boxes=4), dict(boxes=3, questions=2, height_limit=0)],
+                         ids=lambda p: ",".join(f"{k}={v}" for k, v in p.items()))
+def test_the_full_information_value_is_the_reference_value_of_one_state(box_model, params):
+    model = box_model(**params)
+    solver = CompiledExactSolver(model)
+    reference = ExactSolver(model)
+    for state in _prior_states(model):
+        value, status = exact_search.full_information_value(
+            solver.planner.kernel_table, state, float(model.discount), model.n_actions,
+            solver.max_beliefs, solver.depth, solver.known, *solver.reading)
+        assert status == exact_search.RUNNING
+        assert value == pytest.approx(reference.value(((state.tobytes(), 1.0),)), abs=1e-9)
+
+
+def test_the_size_limit_holds_for_the_bound_search_too(box_model):
+    # four boxes: 244 states for the bounds; past the limit the bounds become infinite
+    # (nothing is pruned) and the belief search stops at the same limit
+    model = box_model(boxes=4)
+    small = CompiledExactSolver(model, max_beliefs=60)
+    with pytest.raises(TooBig, match="more than 60 beliefs"):
+        small.solve()
+    # a frame stores its value when it finishes: at most one per depth past the limit
+    assert 60 <= len(small.known) <= 60 + small.depth
+
+
+def test_the_pruned_search_is_deterministic(box_model):
+    model = box_model(boxes=5, height_limit=1, questions=5)
+    first = CompiledExactSolver(model).solve()
+    again = CompiledExactSolver(model).solve()
+    assert first.beliefs == again.beliefs
+    assert {k: a for k, (a, _) in first.policy.items()} == \
+        {k: a for k, (a, _) in again.policy.items()}
