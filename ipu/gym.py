@@ -39,6 +39,7 @@ NOTHING = "nothing"                  # the name of the observation of having see
 GOAL, RISK, HORIZON = 1, 2, 3
 ILLEGAL_POLICIES = ("terminate", "raise")
 POOL_PER_ENV = 4                     # initial states drawn per environment at a time
+MASK_MEMO = 65_536                   # states whose legal mask TaskEnv remembers
 
 
 class IllegalAction(ValueError):
@@ -100,6 +101,9 @@ class TaskEnv(gym.Env):
         self.nothing = model.n_obs
         self.discount, self.max_steps = float(model.discount), step_limit(model)
         self._kernels, self._width = model.kernels, max(model.n_uniforms, 1)
+        # a mask is a pure function of the state and may cost more than the step
+        # (box stacking's preconditions): remembered by state, as the vector env does
+        self._masks: dict[bytes, np.ndarray] = {}
         self.state = None                # the true state (hidden parts included)
         self.steps, self.ended, self.last = 0, True, "start"
 
@@ -158,7 +162,13 @@ class TaskEnv(gym.Env):
         leaves a running state behind, but the episode is over all the same)."""
         if self.ended:
             return np.zeros(self.model.n_actions, np.bool_)
-        return self.model.legal_mask(self.state)
+        key = self.state.tobytes()
+        mask = self._masks.get(key)
+        if mask is None:
+            mask = self.model.legal_mask(self.state)
+            if len(self._masks) < MASK_MEMO:
+                self._masks[key] = mask
+        return mask
 
     def _info(self) -> dict:
         return {"action_mask": self._mask.copy()} if self.action_masks else {}
@@ -180,14 +190,15 @@ class TaskVectorEnv(VectorEnv):
     "nothing", reward 0, neither terminated nor truncated). Same spaces, rewards, masks
     and illegal-action policy as TaskEnv; infos are batched as SyncVectorEnv batches
     them (``info["action_mask"]`` with ``info["_action_mask"]``). No rendering: render
-    one episode with TaskEnv."""
+    one episode with TaskEnv. The loop is compiled for the task's kernels at the first
+    reset (seconds, once per task and process)."""
 
     metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
 
     def __init__(self, task=None, num_envs: int = 1, *, path=None, params=None, prefs=None,
                  illegal: str = "terminate", illegal_reward: float = -1.0,
                  action_masks: bool = True, render_mode: str | None = None):
-        from ipu.runtime.kernel_table import kernel_table
+        from ipu.runtime.vector_step import MemoTrial, new_memo
         if render_mode is not None:
             raise ValueError("TaskVectorEnv does not render: render one episode with TaskEnv")
         if num_envs < 1:
@@ -205,39 +216,43 @@ class TaskVectorEnv(VectorEnv):
         self.observation_names = [*model.obs_names, NOTHING]
         self.nothing = model.n_obs
         self.discount, self.max_steps = float(model.discount), step_limit(model)
-        self._table = kernel_table(model.kernels)
+        kernels = model.kernels
+        self._kernels = (kernels.step, kernels.legal, kernels.legal_all)
+        self._memo = new_memo(model.state_size, model.n_actions)
+        self._memo_trial = MemoTrial()
         self.states = None               # int32[num_envs, state_size]: the true states
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        from ipu.runtime.vector_step import legal_masks
         n = self.num_envs
         self._seed = int(self.np_random.integers(2**62))
         self._draws, self._steps = np.zeros(n, np.int64), np.zeros(n, np.int64)
-        self._ended = np.zeros(n, np.bool_)
         self._pool, self._pool_next = self._draw_pool(), 0
-        self.states = self._pool[:n].copy()
-        self._pool_next = n
+        self.states = np.zeros((n, self.model.state_size), np.int32)
+        self._ended = np.ones(n, np.bool_)          # every environment restarts
         self._mask = self._no_masks()
-        if self.action_masks:
-            legal_masks(self._table, self.states, self._mask)
-        return np.full(n, self.nothing, np.int64), self._info()
+        obs, _, _, _, info = self._advance(np.zeros(n, np.int64))
+        return obs, info
 
     def step(self, actions):
-        from ipu.runtime.vector_step import pool_rows, step_envs
         if self.states is None:
             raise RuntimeError("call reset() before step()")
-        actions = self._checked(actions)
+        return self._advance(self._checked(actions))
+
+    def _advance(self, actions: np.ndarray):
+        """One step of the compiled loop for every environment."""
+        from ipu.runtime.vector_step import pool_rows, step_envs
         self._keep_pool_full()
         rows, self._pool_next = pool_rows(self._ended, self._pool_next)
         n = self.num_envs
         obs, reward = np.zeros(n, np.int64), np.zeros(n)
         terminated, truncated, illegal = (np.zeros(n, np.bool_) for _ in range(3))
         mask, faults = self._no_masks(), np.zeros(n, np.int64)
-        step_envs(self._table, self.states, actions, self._ended, self.action_masks,
-                  self._mask, self._pool, rows, self._seed, self._draws, self._steps,
-                  self.max_steps, self.model.n_uniforms, self.illegal_reward, self.nothing,
-                  obs, reward, terminated, truncated, illegal, mask, faults)
+        self._memo_trial.timed(lambda use_memo: step_envs(
+            *self._kernels, self.states, actions, self._ended, self.action_masks,
+            self._mask, self._memo, use_memo, self._pool, rows, self._seed, self._draws,
+            self._steps, self.max_steps, self.model.n_uniforms, self.illegal_reward,
+            self.nothing, obs, reward, terminated, truncated, illegal, mask, faults))
         if faults.any():
             raise self.model.fault_error(int(faults[np.flatnonzero(faults)[0]]))
         self._mask = mask

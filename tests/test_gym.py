@@ -1,6 +1,7 @@
 """ipu.gym: tasks as Gymnasium environments, one episode at a time (TaskEnv, checked by
 Gymnasium's own env_checker) and many at once in the compiled loop (TaskVectorEnv,
-checked against the model's kernels step by step)."""
+checked against the model's kernels step by step). The vector tests share one task,
+box stacking: the loop is compiled for each task's kernels, once per process."""
 
 import warnings
 from pathlib import Path
@@ -141,12 +142,23 @@ def test_render_draws_the_world_or_writes_the_state():
         TaskEnv(path_of("tiger"), render_mode="rgb_array")
 
 
+def test_without_a_horizon_the_simulation_limit_truncates():
+    env = TaskEnv(path_of("tiger"))             # no goal, no horizon
+    _, info = env.reset(seed=0)
+    assert env.max_steps == 1000
+    for t in range(1, 1001):
+        _, _, terminated, truncated, info = env.step(0)          # listen
+        assert not terminated and truncated == (t == 1000)
+
+
 def test_make_vec_gives_the_compiled_vector_env():
-    envs = gym.make_vec("ipu/Task-v0", num_envs=3, path=path_of("tiger"))
+    envs = gym.make_vec("ipu/Task-v0", num_envs=3, path=path_of("box_stacking"))
     assert isinstance(envs.unwrapped, TaskVectorEnv)
     assert envs.metadata["autoreset_mode"] == gym.vector.AutoresetMode.NEXT_STEP
     obs, info = envs.reset(seed=0)
-    assert obs.tolist() == [2, 2, 2] and info["action_mask"].shape == (3, 3)
+    model = envs.unwrapped.model
+    assert obs.tolist() == [model.n_obs] * 3
+    assert info["action_mask"].shape == (3, model.n_actions)
     assert obs in envs.observation_space
 
 
@@ -186,21 +198,26 @@ def test_vector_steps_are_the_kernels_steps_with_next_step_autoreset():
     assert restarts > 20 and ended > 20
 
 
-def test_vector_env_is_reproducible_and_truncates_at_the_step_limit():
-    task = ipu.load(path_of("tiger"))           # no goal, no horizon: 1000 steps
+def test_vector_env_is_reproducible_and_truncates_at_the_horizon():
+    task = ipu.load(path_of("box_stacking"))
+    store = [i for i, name in enumerate(task.model.action_names) if name.startswith("store")]
     runs = []
     for seed in (7, 7, 8):
-        envs = TaskVectorEnv(task, num_envs=4)
+        envs = TaskVectorEnv(task, num_envs=16)
         _, info = envs.reset(seed=seed)
         rng = np.random.default_rng(0)
         trace = []
         for k in range(1, envs.max_steps + 2):
-            obs, reward, terminated, truncated, info = envs.step(
-                random_legal(info["action_mask"], rng))
+            # place a box and store it again, to the horizon (see the TaskEnv test)
+            mask = info["action_mask"]
+            actions = random_legal(mask & ~mask[:, store].any(axis=1, keepdims=True), rng)
+            actions = np.where(mask[:, store].any(axis=1),
+                               np.array(store)[mask[:, store].argmax(axis=1)], actions)
+            obs, reward, terminated, truncated, info = envs.step(actions)
             trace.append((obs.tolist(), reward.tolist()))
             assert not terminated.any()
             assert truncated.all() == (k == envs.max_steps)
-        assert obs.tolist() == [envs.nothing] * 4 and info["action_mask"].all()
+        assert obs.tolist() == [envs.nothing] * 16 and info["action_mask"].any(axis=1).all()
         runs.append(trace)
     assert runs[0] == runs[1] and runs[0] != runs[2]
 
