@@ -65,7 +65,7 @@ def main() -> None:
     p.add_argument("--runs", type=int, default=5)
     p.add_argument("--task", choices=sorted(TASKS), action="append",
                    help="repeatable; default: box_stacking and tiger")
-    p.add_argument("--sync-steps", type=int, default=40, help="vector steps per run")
+    p.add_argument("--sync-steps", type=int, default=100, help="vector steps per run")
     p.add_argument("--vector-steps", type=int, default=2000, help="vector steps per run")
     args = p.parse_args()
     print("| task | masks | environments | SyncVectorEnv steps/s | TaskVectorEnv steps/s "
