@@ -90,16 +90,14 @@ def test_the_horizon_truncates_and_a_goal_terminates():
         assert not terminated and truncated == (t == env.model.horizon)
     with pytest.raises(RuntimeError, match="reset"):
         env.step(0)
-    plan = ipu.plan(env.task, solver="exact")
-    terminated = False
-    _, info = env.reset(seed=1)
-    graph, node = plan.graph, 0
-    for layer in range(graph.length):
-        obs, reward, terminated, truncated, info = env.step(int(graph.action[layer, node]))
-        node = int(graph.next[layer, node, obs])
-        if terminated:
+    rover = TaskEnv(path_of("rock_sample"))          # the exit lies east: the goal
+    rover.reset(seed=1)
+    east = rover.action_names.index("move(east)")
+    for moves in range(1, 10):
+        _, reward, terminated, truncated, _ = rover.step(east)
+        if terminated or truncated:
             break
-    assert terminated and not truncated and reward > 0       # the plan reaches the goal
+    assert (moves, terminated, truncated, reward) == (4, True, False, 10.0)   # n = 4
 
 
 def test_an_illegal_action_ends_the_episode_or_raises():
