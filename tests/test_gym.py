@@ -14,6 +14,7 @@ from gymnasium.utils.env_checker import check_env
 import ipu
 import ipu.gym
 from ipu.gym import IllegalAction, TaskEnv, TaskVectorEnv
+from ipu.runtime.vector_step import new_memo
 
 ROOT = Path(__file__).resolve().parents[1]
 TASKS = ["box_stacking", "tiger", "rock_sample", "maze_4x3"]
@@ -160,18 +161,22 @@ def test_make_vec_gives_the_compiled_vector_env():
     assert obs in envs.observation_space
 
 
-def test_vector_steps_are_the_kernels_steps_with_next_step_autoreset():
+@pytest.mark.parametrize("memo", ["as chosen", "full at once"])
+def test_vector_steps_are_the_kernels_steps_with_next_step_autoreset(memo):
     # box stacking steps deterministically (no random draws), so each environment's
     # step can be replayed through the kernels from the state it was in
     task = ipu.load(path_of("box_stacking"))
     model, kernels = task.model, task.model.kernels
     assert model.n_uniforms == 0
     envs = TaskVectorEnv(task, num_envs=64)
+    if memo == "full at once":       # 16 rows: most masks are computed, not remembered
+        envs._memo = new_memo(model.state_size, model.n_actions, max_bytes=1)
+        envs._memo_trial.choice = True
     rng = np.random.default_rng(1)
     _, info = envs.reset(seed=5)
     restarts = ended = 0
     was_ended = np.zeros(64, np.bool_)
-    for _ in range(40):
+    for _ in range(80):
         before = envs.states.copy()
         actions = random_legal(info["action_mask"], rng)
         obs, reward, terminated, truncated, info = envs.step(actions)
@@ -193,7 +198,9 @@ def test_vector_steps_are_the_kernels_steps_with_next_step_autoreset():
             assert (info["action_mask"][i] == expected).all()
         was_ended = terminated | truncated
         ended += int(was_ended.sum())
-    assert restarts > 20 and ended > 20
+    assert restarts > ipu.gym.POOL_PER_ENV * 64 and ended >= restarts  # the pool refilled
+    if memo == "full at once":
+        assert envs._memo[3][0] == 8
 
 
 def test_vector_env_is_reproducible_and_truncates_at_the_horizon():
