@@ -105,6 +105,7 @@ class TaskEnv(gym.Env):
         # (box stacking's preconditions): remembered by state, as the vector env does
         self._masks: dict[bytes, np.ndarray] = {}
         self.state = None                # the true state (hidden parts included)
+        self._mask = None                # the legal mask of the state, with action_masks
         self.steps, self.ended, self.last = 0, True, "start"
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
