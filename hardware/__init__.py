@@ -11,9 +11,9 @@ nothing of ipu's other packages, only the standard library, numpy, pymunk and Pi
 
 from .arm import Arm, ArmResult, SimArm
 from .bodies import BodyDrawing, BodySpec, Placement, Pose, Settled, WorldSettings
+from .box_world import BoxWorld
 from .errors import ArmError, Collision, NotFound, NotHeld, NotMovable, Unreachable
 from .render import draw, save
-from .world import BoxWorld
 
 __all__ = ["BodySpec", "Placement", "WorldSettings", "Pose", "BoxWorld", "Settled",
            "BodyDrawing", "Arm", "ArmResult", "ArmError", "Unreachable", "Collision",

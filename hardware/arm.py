@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 from .bodies import STORAGE_LEVEL, Pose
 from .errors import ArmError, Collision, NotFound, NotHeld, NotMovable, Unreachable
-from .world import BoxWorld
+from .box_world import BoxWorld
 
 __all__ = ["Arm", "ArmResult", "SimArm", "ArmError", "Unreachable", "Collision", "NotFound",
            "NotMovable", "NotHeld"]

@@ -24,7 +24,7 @@ from .errors import ArmError
 from .faults import MAX_DELAY, Faults
 from .payloads import pose_payload, result_payload, scene_from
 from .protocol import MOTIONS, VERSION, ProtocolError, encode
-from .world import BoxWorld
+from .box_world import BoxWorld
 from .wire import Channel, LinkDown
 
 RECORD_SIZE = 4096            # answered ids kept for resends
