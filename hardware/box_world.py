@@ -9,7 +9,7 @@ from typing import Iterable, Sequence
 
 import pymunk
 
-from . import layout, physics
+from . import arrangement, physics
 from .bodies import (STORAGE_LEVEL, BodyDrawing, BodySpec, Placement, Pose, Settled,
                      WorldSettings, rectangle_corners)
 from .errors import NotFound, NotHeld, NotMovable
@@ -45,13 +45,13 @@ class BoxWorld:
 
     def __init__(self, bodies: Sequence[BodySpec], placements: Sequence[Placement] = (),
                  settings: WorldSettings = WorldSettings()):
-        layout.check_names(bodies, placements)
+        arrangement.check_names(bodies, placements)
         self.settings = settings
         self.space = physics.new_space(settings)
-        slots = layout.storage_slots(bodies, settings.storage_x, settings.storage_gap)
-        physics.add_floor(self.space, layout.floor_span(bodies, placements, slots,
+        slots = arrangement.storage_slots(bodies, settings.storage_x, settings.storage_gap)
+        physics.add_floor(self.space, arrangement.floor_span(bodies, placements, slots,
                                                         settings.reach), settings)
-        starts = layout.start_positions(bodies, placements, slots)
+        starts = arrangement.start_positions(bodies, placements, slots)
         self._entries: dict[str, _Entry] = {}
         for spec in bodies:
             body, shape = physics.add_box(self.space, spec, starts[spec.name], settings)

@@ -10,7 +10,7 @@ import pytest
 from ipu.hardware import BodySpec, Placement, Pose, WorldSettings
 from ipu.hardware.bodies import MOMENT_FLOOR
 from ipu.hardware.geometry import Outline, landing_spot, normalise_angle, tower_levels
-from ipu.hardware.layout import storage_slots
+from ipu.hardware.arrangement import storage_slots
 
 GOOD = dict(name="b", width=0.1, height=0.05, shell_mass=0.01, point_mass=0.01,
             point_x=0.025, point_y=0.025)
