@@ -49,7 +49,7 @@ class Frames:
     @property
     def images(self):
         from ipu.hardware import draw
-        from ipu.hardware.render import fit_view
+        from ipu.hardware.pictures import fit_view
         edge = self.world.arm.world.settings.storage_x
         view = fit_view([b for shot, _ in self.shots for b in shot], edge)
         return [draw(shot, caption, view=view, storage_x=edge) for shot, caption in self.shots]

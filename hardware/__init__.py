@@ -13,7 +13,7 @@ from .arm import Arm, ArmResult, SimArm
 from .bodies import BodyDrawing, BodySpec, Placement, Pose, Settled, WorldSettings
 from .box_world import BoxWorld
 from .errors import ArmError, Collision, NotFound, NotHeld, NotMovable, Unreachable
-from .render import draw, save
+from .pictures import draw, save
 
 __all__ = ["BodySpec", "Placement", "WorldSettings", "Pose", "BoxWorld", "Settled",
            "BodyDrawing", "Arm", "ArmResult", "ArmError", "Unreachable", "Collision",

@@ -4,7 +4,7 @@ import pytest
 from PIL import Image
 
 from ipu.hardware import Placement, SimArm, draw, save
-from ipu.hardware.render import FIXED_FILL, fit_view
+from ipu.hardware.pictures import FIXED_FILL, fit_view
 
 
 @pytest.fixture
