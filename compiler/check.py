@@ -24,7 +24,7 @@ from .observations import build_alphabet
 from .lint import task_warnings
 from .symbols import Ctx, Symbols, suggest
 from .typecheck import Typer, children, hidden_read, properties_hint
-from .world import declare_world
+from .world_section import declare_world
 from .types import BOOL, FLOAT, INT, obj
 
 
