@@ -232,7 +232,7 @@ def add_graph(sub) -> None:
 
 def run_graph(args) -> int:
     from ipu.runtime.policy_file import atomic_write_bytes, read_policy
-    from ipu.runtime.render import NoGraphviz, render_image, to_dot
+    from ipu.runtime.graph_drawing import NoGraphviz, render_image, to_dot
     if problem := unwritable("-o", args.output):
         return bad_input(*problem)
     doc = read_policy(args.policy)

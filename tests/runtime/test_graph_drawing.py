@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from ipu.cli.main import main
-from ipu.runtime.render import to_dot
+from ipu.runtime.graph_drawing import to_dot
 
 ROOT = Path(__file__).resolve().parents[2]
 
