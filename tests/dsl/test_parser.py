@@ -6,12 +6,12 @@ import logging
 import lark
 import pytest
 
-from ipu.dsl import ast, parser, render as render_module
+from ipu.dsl import ast, parser, unparse as render_module
 from ipu.dsl.errors import ExpressionSyntaxError
 from ipu.dsl.parser import (
     parse_binding, parse_expression, parse_signature, parse_statement, parse_type,
 )
-from ipu.dsl.render import NO_SPAN, render, same_ast, strip_spans
+from ipu.dsl.unparse import NO_SPAN, render, same_ast, strip_spans
 from ipu.dsl.source import Origin, Span
 
 O = Origin.plain("t.yaml", 3, 10)

@@ -11,7 +11,7 @@ from ipu.dsl.errors import ExpressionSyntaxError
 from ipu.dsl.parser import (
     RESERVED, parse_binding, parse_expression, parse_signature, parse_statement, parse_type,
 )
-from ipu.dsl.render import NO_SPAN, render, strip_spans
+from ipu.dsl.unparse import NO_SPAN, render, strip_spans
 from ipu.dsl.source import Origin, Span
 
 O = Origin.plain("t.yaml", 3, 10)
