@@ -46,7 +46,7 @@ def run_test(args) -> int:
     from ipu.compiler.errors import CheckError
     from ipu.runtime.exhaustive import exhaust
     from ipu.runtime.property_search import search
-    from ipu.runtime.testing import check_model
+    from ipu.runtime.model_checks import check_model
     _, task = load_checked(args)
     say = _silent if args.json else _to_stderr
     if not _cached(args, task):

@@ -9,7 +9,7 @@ from ipu.compiler import ModelFault
 from ipu.compiler.codegen import generate
 from ipu.compiler.errors import CheckError
 from ipu.compiler.observations import symbol_names
-from ipu.runtime.testing import check_model
+from ipu.runtime.model_checks import check_model
 
 from kernel_diff import CONFIG_IDS, check_config
 
