@@ -148,7 +148,7 @@ def plan_document(model, task, request: PlanRequest, chosen, settings: PGISettin
                   solution: Solution, used=None) -> dict:
     """The policy file's document of ``chosen``'s solution; an online solver's own
     settings are recorded beside PGI's."""
-    from ipu.runtime.beliefs import node_statistics
+    from ipu.runtime.node_statistics import node_statistics
     from ipu.runtime.knowledge import knowledge_json
     from ipu.runtime.policy_file import policy_document
     stats = {}

@@ -149,7 +149,7 @@ def policy_document(model, graph: PolicyGraph, *, task_path: str, params: dict,
                     solver: str, settings: dict, seed: int, value: float,
                     constraint_value: float | None, iterations: int, converged: bool,
                     notes: list[str], beliefs: dict | None = None) -> dict:
-    """``beliefs``: per (layer, node) the statistics of runtime.beliefs."""
+    """``beliefs``: per (layer, node) the statistics of runtime.node_statistics."""
     return {
         "format": FORMAT, "version": VERSION,
         "task": {"path": task_path, "hash": model.task_hash, "params": params},
