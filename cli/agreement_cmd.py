@@ -6,7 +6,7 @@ import sys
 from pathlib import Path
 
 from .commands import add_task_options, compile_checked, count, load_checked, seed
-from .report import EXIT_OK, bad_input, print_json
+from .messages import EXIT_OK, bad_input, print_json
 
 
 def add_agreement(sub) -> None:

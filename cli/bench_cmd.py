@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from .commands import count, unwritable
-from .report import EXIT_OK, bad_input
+from .messages import EXIT_OK, bad_input
 
 
 def add_bench(sub) -> None:

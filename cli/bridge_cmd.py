@@ -8,7 +8,7 @@ import signal
 import sys
 
 from .commands import add_listen_options, seconds
-from .report import EXIT_OK, bad_input
+from .messages import EXIT_OK, bad_input
 
 LOCAL = "127.0.0.1"
 LOOPBACK = (LOCAL, "localhost", "::1")

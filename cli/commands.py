@@ -9,7 +9,7 @@ import sys
 from ipu.app import tasks
 from ipu.app.tasks import COMMAND_LINE
 
-from .report import EXIT_OK, print_json, print_warnings
+from .messages import EXIT_OK, print_json, print_warnings
 from .summary import check_json, check_text
 
 

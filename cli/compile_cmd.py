@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from .commands import add_task_options, compile_checked, load_checked
-from .report import EXIT_OK, print_json, print_warnings
+from .messages import EXIT_OK, print_json, print_warnings
 
 
 def add_compile(sub) -> None:

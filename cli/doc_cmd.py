@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 
 from .commands import add_task_options, load_checked, unwritable
-from .report import EXIT_OK, bad_input
+from .messages import EXIT_OK, bad_input
 
 
 def add_doc(sub) -> None:

@@ -10,7 +10,7 @@ import time
 from pathlib import Path
 
 from .commands import count, made_folder, seed
-from .report import EXIT_OK, bad_input
+from .messages import EXIT_OK, bad_input
 
 EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
 

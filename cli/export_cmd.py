@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 
 from .commands import add_task_options, count, load_checked, unwritable
-from .report import EXIT_OK, bad_input, print_warnings
+from .messages import EXIT_OK, bad_input, print_warnings
 
 
 def add_export(sub) -> None:

@@ -61,7 +61,7 @@ def _main(argv) -> int:
     from ipu.dsl.errors import TaskError, TaskErrors
     from ipu.runtime.documents import InputFileError
 
-    from .report import EXIT_BAD_INPUT, EXIT_OK, bad_input, print_errors, report_bug
+    from .messages import EXIT_BAD_INPUT, EXIT_OK, bad_input, print_errors, report_bug
     parser = build_parser()
     try:
         try:

@@ -11,8 +11,8 @@ from ipu.runtime.solvers import AUTO_ORDER, REGISTRY, SolverRefused
 
 from .commands import (add_task_options, compile_checked, count, load_checked, seconds,
                        seed, unwritable)
+from .messages import EXIT_OK, bad_input, print_json, print_warnings
 from .progress import hsvi_progress, planning_progress
-from .report import EXIT_OK, bad_input, print_json, print_warnings
 
 # Baselines and what they do: no plan, a rule applied at every step.
 BASELINES = {name: s.summary for name, s in REGISTRY.items() if s.kind == "baseline"}

@@ -16,7 +16,7 @@ from ipu.app.worlds import make_world, true_state
 
 from .plan_cmd import add_online_budget, load_policy_model
 from .commands import seconds, seed, unwritable
-from .report import EXIT_OK, bad_input, print_json
+from .messages import EXIT_OK, bad_input, print_json
 
 
 def add_run(sub) -> None:

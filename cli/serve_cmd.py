@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 from .commands import add_listen_options, made_folder
-from .report import EXIT_OK, bad_input
+from .messages import EXIT_OK, bad_input
 
 LOCAL = "127.0.0.1"
 LOOPBACK_NAMES = ("127.0.0.1", "localhost")

@@ -6,7 +6,7 @@ import sys
 import time
 
 from .commands import add_task_options, compile_checked, count, load_checked, seed
-from .report import EXIT_OK, bad_input, print_json
+from .messages import EXIT_OK, bad_input, print_json
 
 EXIT_PROPERTY_FAILS = 1
 PROGRESS_EVERY = 5.0            # seconds between progress lines on stderr

@@ -8,7 +8,7 @@ from pathlib import Path
 
 
 from ipu.cli.main import main
-from ipu.cli.report import render_error
+from ipu.cli.messages import render_error
 from ipu.dsl import SchemaError, Span
 
 TASK = """\
