@@ -28,7 +28,7 @@ from ipu.compiler import CheckOptions, check_task, compile_task
 from ipu.compiler.interpret import Interpreter
 from ipu.dsl import load_task_file
 from ipu.dsl.source import Span
-from ipu.lab.bench import transitions
+from ipu.lab.benchmark_suite import transitions
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = [("box stacking, 6 boxes", "tasks/box_stacking.yaml", {"boxes": "6"}),

@@ -34,7 +34,7 @@ def run_bench(args) -> int:
     for option, path in (("--json", args.json_out), ("-o", args.output)):
         if problem := unwritable(option, path):
             return bad_input(*problem)
-    from ipu.lab.bench import PARTS, markdown, run_all
+    from ipu.lab.benchmark_suite import PARTS, markdown, run_all
     parts = list(PARTS) if args.only == "all" else \
         [p.strip() for p in args.only.split(",") if p.strip()]
     if not parts or any(p not in PARTS for p in parts):
