@@ -227,8 +227,9 @@ def key_reading(model, symmetry: bool = True):
 
 def _mirror_tables(model, classes):
     """act_member[a]: the member row of action a's one class-member argument (-1 when
-    it has none or several); swap_to[a, row]: a with that argument replaced by the
-    member of that row (-1 when no such ground action exists or the class differs)."""
+    it has none, -2 when several: a swap of members maps such an action in a way these
+    tables do not say); swap_to[a, row]: a with that argument replaced by the member of
+    that row (-1 when no such ground action exists or the class differs)."""
     from ipu.compiler.symmetry import object_arguments, swapped_arguments
     task = model.task
     ground = task.ground_actions if classes else []
@@ -245,6 +246,7 @@ def _mirror_tables(model, classes):
     for a, g in enumerate(ground):
         members = [g.args[i] for i in object_arguments(task, g) if g.args[i] in row_of]
         if len(members) != 1:
+            act_member[a] = -2 if members else -1
             continue
         row = row_of[members[0]]
         act_member[a] = row

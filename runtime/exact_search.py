@@ -27,7 +27,8 @@ once for all tasks (``runtime/precompile.py`` compiles them at install).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.typed import Dict
 
 from .kernel_table import legal, step
 
@@ -35,6 +36,7 @@ RUNNING = 0
 ABORTED = -1                  # more beliefs than allowed: the search stopped
 FAULT = -2                    # a kernel reported a model fault (its status returned)
 TOO_DEEP = -3                 # a belief deeper than max_depth steps from the start
+KEY = types.UniTuple(types.int64, 2)
 
 
 @njit(cache=True)
@@ -58,7 +60,8 @@ def _signatures(states, ids, wbits, members):
     for m in range(members.shape[0]):
         for i in range(ids.shape[0]):
             h = np.uint64(0x51AF)
-            for slot in members[m]:
+            for j in range(members.shape[1]):      # indexing, not views: no refcounts
+                slot = members[m, j]
                 if slot >= 0:
                     h = _absorb(h, states[i, slot], np.uint64(0x9E3779B97F4A7C15))
             sig[m] += _mix(h ^ wbits[ids[i]])
@@ -134,27 +137,29 @@ def belief_key(states, ids, wbits, free, members, cls_start, sig):
     key1, key2 = np.uint64(k), np.uint64(k) * np.uint64(0x2545F4914F6CDD1D)
     salt1, salt2 = np.uint64(0x632BE59BD9B4E019), np.uint64(0x8CB92BA72F3D8DD7)
     for i in range(k):
-        s = states[i]
         h1, h2 = np.uint64(1), np.uint64(2)
-        for slot in free:
-            h1, h2 = _absorb(h1, s[slot], salt1), _absorb(h2, s[slot], salt2)
+        for f in range(free.shape[0]):
+            v = states[i, free[f]]
+            h1, h2 = _absorb(h1, v, salt1), _absorb(h2, v, salt2)
         for j in range(n_members):
-            for slot in members[order[j]]:
+            for t in range(members.shape[1]):
+                slot = members[order[j], t]
                 if slot >= 0:
-                    h1, h2 = _absorb(h1, s[slot], salt1), _absorb(h2, s[slot], salt2)
+                    v = states[i, slot]
+                    h1, h2 = _absorb(h1, v, salt1), _absorb(h2, v, salt2)
         key1 += _mix(h1 ^ wbits[ids[i]])
         key2 += _mix(h2 ^ (wbits[ids[i]] * np.uint64(0xFF51AFD7ED558CCD)))
     return (np.int64(key1), np.int64(key2))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _mirrored(a, act_member, swap_to, rep):
     """Action a is worth the same action on an earlier, interchangeable member."""
     m = act_member[a]
     return m >= 0 and rep[m] != m and swap_to[a, rep[m]] >= 0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _legal_everywhere(kernels, states, k, a):
     for i in range(k):
         if not legal(kernels, states[i], a):
@@ -162,7 +167,7 @@ def _legal_everywhere(kernels, states, k, a):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _state_key(state, free, members, cls_start, sig, order):
     """The key of one state modulo swaps (its weight left out: the full-information value
     does not depend on it): the state read with each class's members sorted by a hash
@@ -171,7 +176,8 @@ def _state_key(state, free, members, cls_start, sig, order):
     n_members = members.shape[0]
     for m in range(n_members):
         h = np.uint64(0x51AF)
-        for slot in members[m]:
+        for t in range(members.shape[1]):
+            slot = members[m, t]
             if slot >= 0:
                 h = _absorb(h, state[slot], np.uint64(0x9E3779B97F4A7C15))
         sig[m] = h
@@ -184,12 +190,15 @@ def _state_key(state, free, members, cls_start, sig, order):
                 y -= 1
     salt1, salt2 = np.uint64(0x632BE59BD9B4E019), np.uint64(0x8CB92BA72F3D8DD7)
     h1, h2 = np.uint64(5), np.uint64(6)
-    for slot in free:
-        h1, h2 = _absorb(h1, state[slot], salt1), _absorb(h2, state[slot], salt2)
+    for f in range(free.shape[0]):
+        v = state[free[f]]
+        h1, h2 = _absorb(h1, v, salt1), _absorb(h2, v, salt2)
     for j in range(n_members):
-        for slot in members[order[j]]:
+        for t in range(members.shape[1]):
+            slot = members[order[j], t]
             if slot >= 0:
-                h1, h2 = _absorb(h1, state[slot], salt1), _absorb(h2, state[slot], salt2)
+                v = state[slot]
+                h1, h2 = _absorb(h1, v, salt1), _absorb(h2, v, salt2)
     return (np.int64(_mix(h1)), np.int64(_mix(h2 ^ np.uint64(0xFF51AFD7ED558CCD))))
 
 
@@ -265,7 +274,7 @@ def full_information_value(kernels, state, gamma, n_actions, limit, max_depth, k
         entering = True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _known_value(kernels, state, gamma, n_actions, limit, max_depth, known, free,
                  members, cls_start, act_member, swap_to, sig, by_sig):
     """V*(state) from ``known``, searched on a miss; +inf when that search cannot
@@ -280,7 +289,7 @@ def _known_value(kernels, state, gamma, n_actions, limit, max_depth, known, free
     return value if status == RUNNING else np.inf
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _step_all(kernels, rows, ids, k, w0, a, outs, obs, running, u):
     """Action a in each of the first k states: outcomes, observations and whether each
     goes on; returns (the weighted reward summed, a fault's status or RUNNING)."""
@@ -295,7 +304,7 @@ def _step_all(kernels, rows, ids, k, w0, a, outs, obs, running, u):
     return total, RUNNING
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _outcome_values(kernels, outs, ids, running, k, w0, gamma, n_actions, limit, max_depth,
                     known, free, members, cls_start, act_member, swap_to, fiv):
     """fiv[i] = V*(outcome i) (0 for a state whose trial ended); returns the sum of
@@ -329,29 +338,159 @@ def _upper_q(kernels, rows, ids, k, w0, mass, a, gamma, n_actions, limit, max_de
 
 
 @njit(cache=True)
-def _rank_actions(kernels, rows, ids, k, w0, mass, gamma, n_actions, limit, max_depth,
-                  known, free, members, cls_start, act_member, swap_to, rep, prune, outs,
-                  obs, running, fiv, u, bound, ranked):
-    """The actions to search at a belief, in ``ranked``: those legal in all its states
-    and not mirroring an earlier member's, by decreasing ``bound`` (ties by index) when
-    pruning, else by index. Returns (how many, a fault's status or RUNNING)."""
+def _legal_actions(kernels, rows, k, n_actions, act_member, swap_to, rep, ranked):
+    """The actions to search at a belief without pruning, into ``ranked`` by index: those
+    legal in all its states and not mirroring an earlier member's. Returns how many."""
     n = 0
     for a in range(n_actions):
-        if _mirrored(a, act_member, swap_to, rep) or not _legal_everywhere(kernels, rows, k,
+        if not _mirrored(a, act_member, swap_to, rep) and _legal_everywhere(kernels, rows, k,
                                                                             a):
+            ranked[n] = a
+            n += 1
+    return n
+
+
+@njit(cache=True, inline="always")
+def _exact_key(state):
+    """Two hashes of a state as it is: a row of Q* values is not invariant under swaps
+    (Q*(swapped s, a) is Q*(s, the swapped a)), so rows are keyed without them."""
+    h1, h2 = np.uint64(7), np.uint64(8)
+    for j in range(state.shape[0]):
+        h1 = _absorb(h1, state[j], np.uint64(0x632BE59BD9B4E019))
+        h2 = _absorb(h2, state[j], np.uint64(0x8CB92BA72F3D8DD7))
+    return (np.int64(h1), np.int64(h2))
+
+
+@njit(cache=True)
+def _qstar_row(kernels, state, gamma, n_actions, limit, max_depth, known, free, members,
+               cls_start, act_member, swap_to, out, u, row):
+    """row[a] = Q*(state, a) = r + gamma V*(outcome), the value of a with the hidden values
+    known; -inf where a is not legal, +inf where it faults (the belief search meets the
+    fault itself if it ever takes a there)."""
+    sig = np.empty(members.shape[0], np.uint64)
+    by_sig = np.empty(members.shape[0], np.int64)
+    for a in range(n_actions):
+        if not legal(kernels, state, a):
+            row[a] = -np.inf
             continue
-        ranked[n] = a
-        n += 1
-        if prune:
-            bound[a], status = _upper_q(kernels, rows, ids, k, w0, mass, a, gamma, n_actions,
-                                        limit, max_depth, known, free, members, cls_start,
-                                        act_member, swap_to, outs, obs, running, fiv, u)
-            if status < 0:
-                return n, status
-    if prune and n > 1:
+        o, r, status = step(kernels, state, a, out, u)
+        if status < 0:
+            row[a] = np.inf
+        elif status == RUNNING:
+            row[a] = r + gamma * _known_value(kernels, out, gamma, n_actions, limit,
+                                              max_depth, known, free, members, cls_start,
+                                              act_member, swap_to, sig, by_sig)
+        else:
+            row[a] = r
+    return row
+
+
+@njit(cache=True)
+def rows_follow_swaps(act_member, swap_to, cls_start):
+    """Whether a row of Q* values can be shared by states that differ by a swap of
+    members: Q*(swapped s, swapped a) = Q*(s, a) needs every action's swapped action,
+    which the tables give when no action takes several members and every member
+    action has its counterpart on each member of its class."""
+    for a in range(act_member.shape[0]):
+        m = act_member[a]
+        if m == -2:
+            return False
+        if m >= 0:
+            c = 0
+            while cls_start[c + 1] <= m:
+                c += 1
+            for other in range(cls_start[c], cls_start[c + 1]):
+                if swap_to[a, other] < 0:
+                    return False
+    return True
+
+
+@njit(cache=True)
+def _canonical(state, free, members, cls_start, sig, by_sig, canon, place):
+    """canon: ``state`` with each class's members sorted by a hash of their values (the
+    state _state_key reads); place[m]: the position member m takes there. Returns the
+    key of canon."""
+    key = _state_key(state, free, members, cls_start, sig, by_sig)
+    canon[:] = state
+    for j in range(members.shape[0]):
+        place[by_sig[j]] = j
+        for t in range(members.shape[1]):
+            slot = members[j, t]
+            if slot >= 0:
+                canon[slot] = state[members[by_sig[j], t]]
+    return key
+
+
+@njit(cache=True)
+def _rows_of(kernels, rows, k, gamma, n_actions, limit, max_depth, known, free, members,
+             cls_start, act_member, swap_to, row_of, qstar, n_rows, row_idx, place,
+             by_swaps, out, u):
+    """row_idx[i]: the row of qstar holding Q*(s, .) for the belief's state i, or, with
+    ``by_swaps``, for that state with its members sorted (``_canonical``; place[i, m]:
+    where member m went), so that states differing by a swap share a row. A belief's
+    states recur in many beliefs: each is stepped with every action once, not once per
+    belief. Returns (qstar, grown when full, and its rows in use); past MAX_QSTAR values
+    it starts afresh (earlier beliefs' rows are not needed again: their bounds are
+    taken)."""
+    sig = np.empty(members.shape[0], np.uint64)
+    by_sig = np.empty(members.shape[0], np.int64)
+    canon = np.empty(rows.shape[1], np.int32)
+    if (n_rows + k) * n_actions > MAX_QSTAR and n_rows > 0:
+        row_of.clear()
+        n_rows = 0
+    for i in range(k):
+        if by_swaps:
+            key = _canonical(rows[i], free, members, cls_start, sig, by_sig, canon, place[i])
+        else:
+            key = _exact_key(rows[i])
+            canon[:] = rows[i]
+        if key in row_of:
+            row_idx[i] = row_of[key]
+            continue
+        if n_rows == qstar.shape[0]:
+            grown = np.empty((2 * qstar.shape[0], n_actions))
+            grown[:n_rows] = qstar[:n_rows]
+            qstar = grown
+        _qstar_row(kernels, canon, gamma, n_actions, limit, max_depth, known, free, members,
+                   cls_start, act_member, swap_to, out, u, qstar[n_rows])
+        row_of[key] = n_rows
+        row_idx[i] = n_rows
+        n_rows += 1
+    return qstar, n_rows
+
+
+@njit(cache=True)
+def _rank_by_bound(qstar, row_idx, place, by_swaps, ids, k, w0, mass, n_actions,
+                   act_member, swap_to, rep, bound, ranked):
+    """The actions to search at a belief, into ``ranked``: those legal in all its states
+    (Q* finite in every row) and not mirroring an earlier member's, by decreasing bound
+    (ties by index). bound[a] = sum_i w_i Q*(s_i, a) / mass: the value of acting with
+    every hidden value revealed after a, never below Q(b, a) (revealing never hurts: a
+    belief's value is convex). Returns how many."""
+    n = 0
+    for a in range(n_actions):
+        if _mirrored(a, act_member, swap_to, rep):
+            continue
+        m = act_member[a]
+        total = 0.0
+        everywhere = True
+        for i in range(k):
+            # in a sorted row, a's member sits where the sort put it
+            a_i = swap_to[a, place[i, m]] if by_swaps and m >= 0 else a
+            v = qstar[row_idx[i], a_i]
+            if v == -np.inf:
+                everywhere = False
+                break
+            if w0[ids[i]] > 0:
+                total += w0[ids[i]] * v
+        if everywhere:
+            bound[a] = total / mass
+            ranked[n] = a
+            n += 1
+    if n > 1:
         by_bound = np.argsort(-bound[ranked[:n]], kind="mergesort")
         ranked[:n] = ranked[:n][by_bound]
-    return n, RUNNING
+    return n
 
 
 @njit(cache=True)
@@ -381,6 +520,7 @@ def action_bounds(kernels, states, w0, gamma, n_actions, limit, max_depth, known
 
 
 TIE = 1e-12                   # an action must be better by more than this to be taken
+MAX_QSTAR = 1 << 25           # values in the table of Q* rows (256 MiB)
 
 
 @njit(cache=True)
@@ -437,6 +577,12 @@ def solve(kernels, states, w0, gamma, n_actions, limit, max_depth, memo, known, 
     rep = np.empty((D, members.shape[0]), np.int64)
     u = np.zeros(1)
     wbits = w0.view(np.uint64)
+    row_of = Dict.empty(KEY, types.int64)  # a state (_exact_key) -> its row of qstar
+    qstar = np.empty((min(1024, max(1, MAX_QSTAR // A)), A))
+    n_rows = 0
+    row_idx = np.empty(P, np.int64)        # the row of each state of the belief entered
+    place = np.zeros((P, members.shape[0]), np.int64)  # ... and where its members went
+    by_swaps = rows_follow_swaps(act_member, swap_to, cls_start)
 
     for i in range(P):
         ids[0, i] = i
@@ -461,12 +607,17 @@ def solve(kernels, states, w0, gamma, n_actions, limit, max_depth, memo, known, 
                 keys[d, 0], keys[d, 1] = k
                 representatives(beliefs[d, :n[d]], ids[d, :n[d]], wbits, members, cls_start,
                                 sig, rep[d])
-                n_ranked[d], status = _rank_actions(
-                    kernels, beliefs[d], ids[d], n[d], w0, mass[d], gamma, A, limit,
-                    max_depth, known, free, members, cls_start, act_member, swap_to, rep[d],
-                    prune, outs[d], obs[d], running[d], fiv[d], u, bound[d], ranked[d])
-                if status < 0:
-                    return 0.0, FAULT, status
+                if prune:
+                    qstar, n_rows = _rows_of(kernels, beliefs[d], n[d], gamma, A, limit,
+                                             max_depth, known, free, members, cls_start,
+                                             act_member, swap_to, row_of, qstar, n_rows,
+                                             row_idx, place, by_swaps, outs[d, 0], u)
+                    n_ranked[d] = _rank_by_bound(qstar, row_idx, place, by_swaps, ids[d], n[d],
+                                                 w0, mass[d], A, act_member, swap_to, rep[d],
+                                                 bound[d], ranked[d])
+                else:
+                    n_ranked[d] = _legal_actions(kernels, beliefs[d], n[d], A, act_member,
+                                                 swap_to, rep[d], ranked[d])
                 best[d], best_a[d], action[d], rank[d] = 0.0, -1, -1, -1
                 group[d] = n[d]             # no action under way: take the next one
         if returning:

@@ -126,3 +126,46 @@ def test_the_pruned_search_is_deterministic(box_model):
     assert first.beliefs == again.beliefs
     assert {k: a for k, (a, _) in first.policy.items()} == \
         {k: a for k, (a, _) in again.policy.items()}
+
+
+@pytest.mark.parametrize("params", [dict(boxes=5), dict(boxes=4, height_limit=0, questions=5)],
+                         ids=lambda p: ",".join(f"{k}={v}" for k, v in p.items()))
+def test_rows_shared_by_swapped_states_give_each_state_its_own_bounds(box_model, params):
+    # the search steps each state once, sorted, and reads a belief's bounds from the
+    # sorted rows through where each member went; they must be the bounds of the states
+    # as they are (action_bounds steps every state itself)
+    from numba import types
+    from numba.typed import Dict
+    model = box_model(**params)
+    exact = CompiledExactSolver(model, prune=False)
+    exact.solve()
+    exact.root_ids = np.arange(len(exact.weights))
+    exact.root_states = _prior_states(model)
+    solver = CompiledExactSolver(model)
+    free, members, cls_start, act_member, swap_to = solver.reading
+    assert exact_search.rows_follow_swaps(act_member, swap_to, cls_start)
+    kernels, gamma, A = solver.planner.kernel_table, float(model.discount), model.n_actions
+    row_of = Dict.empty(types.UniTuple(types.int64, 2), types.int64)
+    qstar, n_rows, seen = np.empty((4, A)), 0, 0
+    for seed in range(4):
+        for ids, states in _walk_beliefs(model, exact, seed):
+            k = len(states)
+            seen += k
+            w = np.ascontiguousarray(exact.weights[ids])
+            row_idx, place = np.zeros(k, np.int64), np.zeros((k, len(members)), np.int64)
+            qstar, n_rows = exact_search._rows_of(
+                kernels, states, k, gamma, A, solver.max_beliefs, solver.depth,
+                solver.known, free, members, cls_start, act_member, swap_to, row_of, qstar,
+                n_rows, row_idx, place, True, np.zeros(states.shape[1], np.int32),
+                np.zeros(1))
+            no_mirrors = np.arange(len(members))
+            bound, ranked = np.full(A, -np.inf), np.zeros(A, np.int64)
+            n = exact_search._rank_by_bound(qstar, row_idx, place, True, np.arange(k), k, w,
+                                            w.sum(), A, act_member, swap_to, no_mirrors,
+                                            bound, ranked)
+            direct = exact_search.action_bounds(kernels, states, w, gamma, A,
+                                                solver.max_beliefs, solver.depth,
+                                                solver.known, *solver.reading)
+            assert sorted(ranked[:n]) == list(np.flatnonzero(np.isfinite(direct)))
+            assert np.allclose(bound[ranked[:n]], direct[ranked[:n]], rtol=0, atol=1e-9)
+    assert n_rows < seen / 2                 # swapped and repeated states share rows
