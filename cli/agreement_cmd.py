@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 from .commands import add_task_options, compile_checked, count, load_checked, seed
 from .messages import EXIT_OK, bad_input, print_json
@@ -35,46 +34,24 @@ def add_agreement(sub) -> None:
 
 
 def run_agreement(args) -> int:
-    from ipu.hardware import ArmError
-    from ipu.runtime.agreement import distinct, measure, random_states
-
-    from ipu.app.pymunk_world import arm_factory
+    from ipu.app.agreement import checked_schemas, measure_agreement
     _, task = load_checked(args)
-    if task.world is None:
-        return bad_input(f"{args.task}: task {task.name} has no world: section",
-                         "add one (docs/language.md, 'The physical world')")
-    schemas = {s.strip() for s in args.actions.split(",") if s.strip()} or None
-    unknown = sorted((schemas or set()) - set(task.actions))
-    if unknown:
-        return bad_input(f"--actions: no action schema named {', '.join(unknown)}",
-                         "schemas: " + ", ".join(task.actions))
-    if args.states < 1 or args.walk < 0:
-        return bad_input("--states must be at least 1 and --walk at least 0", None)
-    if args.pictures and not Path(args.pictures).is_dir():
-        return bad_input(f"--pictures {args.pictures}: not a folder", "create it first")
+    try:
+        checked_schemas(task, args.task, args.actions, args.states, args.walk, args.pictures)
+    except ValueError as exc:
+        return bad_input(*exc.args)
     model = compile_checked(args, task)
-    states = distinct(model, random_states(model, args.states, args.seed, args.walk, schemas))
-    result = measure(model, arm_factory(task.world), states, args.seed, schemas, (ArmError,))
-    summary = _summary(model, result, args)
-    if args.pictures:
-        summary["pictures"] = _draw_worst(model, result, args)
+    report = measure_agreement(model, args.task, args.states, args.walk, args.actions,
+                               args.seed, args.pictures, args.worst)
+    if report.pictures is not None:
+        print(f"drew {len(report.pictures)} disagreements in {args.pictures}",
+              file=sys.stderr)
+    summary = report.as_dict()
     if args.json:
         print_json(summary)
     else:
         _print(summary)
     return EXIT_OK
-
-
-def _summary(model, result, args) -> dict:
-    confusion = [{"model": m, "world": w, "count": n}
-                 for (m, w), n in sorted(result.confusion(model).items())]
-    same_obs = sum(c.world_obs == c.model_obs for c in result.cases)
-    n = len(result.cases)
-    return {"task": model.task.name, "draws": args.states, "states": result.states, "cases": n,
-            "agree": sum(c.agrees for c in result.cases), "share": round(result.share, 6),
-            "same_observation": same_obs,
-            "stopped": sum(c.stopped is not None for c in result.cases),
-            "confusion": confusion}
 
 
 def _print(summary) -> None:
@@ -88,26 +65,3 @@ def _print(summary) -> None:
         print(f"  {row['model']:<24} {row['world']:<24} {row['count']}")
     for path in summary.get("pictures", []):
         print(f"  drawn: {path}")
-
-
-def _draw_worst(model, result, args) -> list[str]:
-    from ipu.hardware import save
-    from ipu.runtime.execute import WorldStop
-    from ipu.runtime.physical import PhysicalWorld
-
-    from ipu.app.pymunk_world import Frames, arm_factory
-    out = []
-    for i, case in enumerate(result.worst(args.worst)):
-        world = PhysicalWorld(model, case.state, args.seed, arm_factory(model.task.world))
-        frames = Frames(world)
-        name = model.describe_action(case.action)
-        try:
-            obs = model.describe_obs(world.step(case.action)[0])
-        except WorldStop as exc:              # draw where it stopped
-            obs = f"stopped ({exc})"
-        frames.add(f"{name}: model {model.describe_obs(case.model_obs)}, world {obs}")
-        path = Path(args.pictures) / f"disagreement_{i + 1}.png"
-        save(frames.images, path)
-        out.append(str(path))
-    print(f"drew {len(out)} disagreements in {args.pictures}", file=sys.stderr)
-    return out

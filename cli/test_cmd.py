@@ -5,6 +5,8 @@ from __future__ import annotations
 import sys
 import time
 
+from ipu.app.properties import where
+
 from .commands import add_task_options, compile_checked, count, load_checked, seed
 from .messages import EXIT_OK, bad_input, print_json
 
@@ -43,34 +45,27 @@ def add_test(sub) -> None:
 
 
 def run_test(args) -> int:
+    from ipu.app.properties import test_properties
     from ipu.compiler.errors import CheckError
-    from ipu.runtime.exhaustive import exhaust
-    from ipu.runtime.property_search import search
-    from ipu.runtime.model_checks import check_model
     _, task = load_checked(args)
     say = _silent if args.json else _to_stderr
     if not _cached(args, task):
         say(f"testing: compiling the model of {len(task.properties):,} properties")
     model = compile_checked(args, task)
-    started = time.perf_counter()
-    if not args.exhaustive and args.walks and task.properties:
-        say(f"testing: {args.walks:,} compiled random walks first")
-    if args.exhaustive:
-        try:
-            report = exhaust(model, args.max_states)
-        except CheckError as exc:
-            return bad_input(f"{args.task}: {exc.message}", "test without --exhaustive, or "
-                             "make the task smaller")
-    else:
-        steps = args.max_steps or min(model.horizon or 30, 30)
-        report = search(model, args.examples, args.seed, steps, fast=args.walks,
-                        progress=None if args.json else property_progress(started))
-    report.model_problems = check_model(model, seed=args.seed)
-    elapsed = time.perf_counter() - started
+    progress = None if args.json or args.exhaustive else \
+        property_progress(time.perf_counter())
+    try:
+        report = test_properties(model, args.task, args.walks, args.examples, args.max_steps,
+                                 args.seed, args.exhaustive, args.max_states, say, progress)
+    except CheckError as exc:
+        if not args.exhaustive:             # only the exhaustive walk refuses a size
+            raise
+        return bad_input(f"{args.task}: {exc.message}", "test without --exhaustive, or "
+                         "make the task smaller")
     if args.json:
-        print_json(report_json(model, report, args.task, elapsed))
+        print_json(report.as_dict())
     else:
-        print("\n".join(report_lines(model, report, args.task, elapsed)))
+        print("\n".join(report_lines(model, report.search, args.task, report.seconds)))
     return EXIT_OK if report.ok else EXIT_PROPERTY_FAILS
 
 
@@ -120,7 +115,7 @@ def report_lines(model, report, path: str, elapsed: float) -> list[str]:
     for o in report.outcomes:
         mark = {True: "ok  ", False: "FAIL", None: "?   "}[o.holds]
         kind = f"{o.kind} {about[o.name]}" if o.name in about else o.kind
-        lines.append(f"  {mark} {o.name} ({kind}) {_where(o.span)}")
+        lines.append(f"  {mark} {o.name} ({kind}) {where(o.span)}")
         if o.holds is not True:
             if o.note:
                 lines.append(f"       {o.note}")
@@ -159,25 +154,3 @@ def _changes(model, before, after) -> str:
     new = model.describe_state(after).split()
     return " ".join(b for a, b in zip(old, new) if a != b and not b.startswith("t="))
 
-
-def _where(span) -> str:
-    return f"{span.file}:{span.line}:{span.col}" if span is not None else ""
-
-
-def report_json(model, report, path: str, elapsed: float) -> dict:
-    def trace(t):
-        if t is None:
-            return None
-        return {"initial": model.describe_state(t.initial),
-                "steps": [{"action": model.describe_action(s.action) if s.action >= 0
-                           else None, "observation": model.describe_obs(s.obs)
-                           if s.obs >= 0 else None, "state": model.describe_state(s.state)}
-                          for s in t.steps]}
-    return {"task": path, "ok": report.ok, "exhaustive": report.exhaustive,
-            "states": report.states, "walks": report.examples, "seconds": round(elapsed, 3),
-            "properties": [{"name": o.name, "kind": o.kind, "holds": o.holds,
-                            "where": _where(o.span), "note": o.note,
-                            "trace": trace(o.trace) if o.holds is False else None}
-                           for o in report.outcomes],
-            "model_problems": report.model_problems,
-            "engine_mismatches": report.engine_mismatches, "steps_compared": report.compared}

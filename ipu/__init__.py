@@ -6,6 +6,10 @@
     print(plan.solver, plan.reason, plan.value)
     stats = ipu.simulate(plan, episodes=1000, seed=1)
     plan.save("p.json"); again = ipu.Plan.load("p.json")
+    ipu.check_properties(task).ok; ipu.agreement(task, states=20).share
+
+Experiment files run through ``ipu.lab.experiment``: the lab is a front end of its own
+beside this API, on the same application layer.
 
 The top-level folders of the repository form one namespace: ``dsl/`` is ``ipu.dsl``,
 ``compiler/`` is ``ipu.compiler``, ``runtime/`` is ``ipu.runtime``, ``hardware/`` is
@@ -15,10 +19,10 @@ docs/api.md.
 
 __version__ = "0.1.0"
 
-__all__ = ["Plan", "SolverRefused", "Task", "TaskError", "TaskErrors", "load", "plan",
-           "run", "simulate", "solvers"]
+__all__ = ["Plan", "SolverRefused", "Task", "TaskError", "TaskErrors", "agreement",
+           "check_properties", "load", "plan", "run", "simulate", "solvers"]
 
-_API = {"Task", "load", "plan", "run", "simulate", "solvers"}
+_API = {"Task", "agreement", "check_properties", "load", "plan", "run", "simulate", "solvers"}
 
 
 def __getattr__(name):

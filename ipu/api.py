@@ -1,9 +1,11 @@
-"""The Python entry points: load a task, plan it, simulate or run the plan.
+"""The Python entry points: load a task, plan it, simulate or run the plan; test its
+properties; measure how well its model predicts its physics.
 
     import ipu
     task = ipu.load("tasks/box_stacking.yaml", boxes=4)
     plan = ipu.plan(task, seed=0)
     stats = ipu.simulate(plan, episodes=1000, seed=1)
+    report = ipu.check_properties(task, examples=50)
 
 They are the command line's own code paths (``ipu.app``): the same checks, messages,
 solvers, policy files and statistics.
@@ -95,6 +97,35 @@ def run(plan: Plan, world: str = "model", seed: int = 0, hidden: str = "",
         close = getattr(getattr(target, "arm", None), "close", None)
         if close:
             close()
+
+
+def check_properties(task: Task, walks: int = 20_000, examples: int = 200,
+                     max_steps: int | None = None, seed: int = 0, exhaustive: bool = False,
+                     max_states: int = 100_000):
+    """What `ipu test` does: look for a state that breaks one of the task's
+    ``properties:`` (``walks`` compiled random walks, then ``examples`` walks per
+    property that hypothesis shrinks to a short counterexample; or, ``exhaustive``,
+    every reachable state, at most ``max_states``), check the model's consistency and
+    compare its kernels with the reference interpreter. Returns the data `ipu test
+    --json` prints: ``ok``, ``properties`` (each with ``holds`` and, when it fails, the
+    ``trace``), ``model_problems``, ... (``as_dict()``)."""
+    from ipu.app.properties import test_properties
+    return test_properties(task.model, task.path, walks, examples, max_steps, seed,
+                           exhaustive, max_states)
+
+
+def agreement(task: Task, states: int = 200, walk: int = 8, actions=None, seed: int = 0,
+              pictures=None, worst: int = 6):
+    """What `ipu agreement` does: take every legal action of the schemas ``actions``
+    (names; None: all but questions) in ``states`` random reachable states, once in the
+    task's model and once in the pymunk world of its ``world:`` section, and count how
+    often they agree; the ``worst`` disagreements drawn as PNG files in the folder
+    ``pictures`` if given. Returns the data `ipu agreement --json` prints: ``cases``,
+    ``agree``, ``share``, ``confusion``, ... (``as_dict()``). ValueError (message, hint)
+    for a task without a ``world:`` section or an unknown schema."""
+    from ipu.app.agreement import measure_agreement
+    return measure_agreement(task.model, task.path, states, walk, actions, seed, pictures,
+                             worst)
 
 
 def solvers() -> dict:
