@@ -106,10 +106,15 @@ class Plan:
         write_policy(path, self.document)
 
 
+# the solvers that keep a task's constraints: a trial of their policy replans with cPGI
+CONSTRAINED_SOLVERS = ("cpgi", "cexact")
+
+
 def recorded_settings(request: PlanRequest) -> PGISettings:
     """The PGI settings a policy file records (replanning during a trial uses them):
-    the constrained planner's for cpgi, for reward otherwise."""
-    return solver("cpgi" if request.solver == "cpgi" else "pgi").settings(request.options)
+    the constrained planner's for the constrained solvers, for reward otherwise."""
+    constrained = request.solver in CONSTRAINED_SOLVERS
+    return solver("cpgi" if constrained else "pgi").settings(request.options)
 
 
 def plan_task(model, task, request: PlanRequest, progress_for=None) -> Plan:
@@ -137,7 +142,7 @@ def plan_task(model, task, request: PlanRequest, progress_for=None) -> Plan:
     plan_s = time.perf_counter() - start
     if reason:
         solution.notes.insert(0, f"solver auto chose {chosen.name}: {reason}")
-    if request.solver == "auto" and chosen.name == "cpgi":
+    if request.solver == "auto" and chosen.name in CONSTRAINED_SOLVERS:
         record = recorded_settings(PlanRequest(request.task_path, "cpgi", request.options))
     doc = plan_document(model, task, request, chosen, record, solution, used)
     return Plan(chosen.name, reason, solution, record, plan_s, model.compile_s, doc,

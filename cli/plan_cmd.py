@@ -24,8 +24,9 @@ BASELINES = {name: s.summary for name, s in REGISTRY.items() if s.kind == "basel
 def add_plan(sub) -> None:
     p = sub.add_parser("plan", help="plan a policy graph and write a policy file",
                        description="Plan a policy. By default (--solver auto) the best "
-                       "solver that takes the task: cpgi when it has constraints; the exact "
-                       "optimum when it is deterministic and the search fits; hsvi when it "
+                       "solver that takes the task: with constraints, the exact constrained "
+                       "optimum (cexact) when the task is small and deterministic, else "
+                       "cpgi; the exact optimum when it is deterministic and the search fits; hsvi when it "
                        "is stochastic and its flat model fits; else the online search, which "
                        "plans at every step (pgi for deterministic tasks past the exact "
                        "search). The choice and its reason are printed. Name a solver to "

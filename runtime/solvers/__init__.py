@@ -14,18 +14,19 @@ import contextlib
 
 from .base import Budget, Offer, Solution, Solver, SolverRefused
 from .baselines import GreedyBaseline, RandomBaseline
+from .constrained_exact import ConstrainedExactSolver
 from .exact import ExactSolver
 from .hsvi import HSVISolver
 from .online import OnlineSolver
 from .pgi import CPGISolver, PGISolver
 
 REGISTRY: dict[str, Solver] = {s.name: s for s in (
-    PGISolver(), CPGISolver(), ExactSolver(), HSVISolver(), OnlineSolver(), RandomBaseline(),
-    GreedyBaseline())}
+    PGISolver(), CPGISolver(), ConstrainedExactSolver(), ExactSolver(), HSVISolver(),
+    OnlineSolver(), RandomBaseline(), GreedyBaseline())}
 
 # What auto asks, in order; the first that takes the task and solves it within its
 # limits plans it. PGI takes any task, so the search always ends.
-AUTO_ORDER = ("cpgi", "exact", "hsvi", "online", "pgi")
+AUTO_ORDER = ("cexact", "cpgi", "exact", "hsvi", "online", "pgi")
 
 __all__ = ["AUTO_ORDER", "REGISTRY", "Budget", "Offer", "Solution", "Solver",
            "SolverRefused", "names", "solve_auto", "solver"]

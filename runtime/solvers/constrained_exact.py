@@ -1,0 +1,60 @@
+"""The exact constrained optimum of a small deterministic task with constraints: the
+highest probability of keeping them, then the best reward (runtime/exact_constrained.py)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .base import Budget, Offer, Solution, Solver, SolverRefused
+
+# auto tries the search within these limits before it moves on to cPGI: the search is
+# Python, about 1,500 beliefs a second on a 2-core machine (box stacking, 5 boxes with
+# two on fixed levels: 20,773 beliefs in 31 s)
+AUTO_BELIEFS = 50_000
+AUTO_SECONDS = 60.0
+
+
+@dataclass
+class ConstrainedExactSettings:
+    max_beliefs: int = 1_000_000
+    time_limit: float | None = None         # seconds
+
+
+class ConstrainedExactSolver(Solver):
+    name = "cexact"
+    summary = ("the exact constrained optimum for small deterministic tasks: the highest "
+               "probability of keeping the constraints, then the best reward")
+    settings_type = ConstrainedExactSettings
+    progress_kind = "none"
+
+    def offer(self, model) -> Offer:
+        if not model.task.constraints:
+            return Offer(False, "the task has no constraints", applies=False)
+        if model.n_uniforms:
+            return Offer(False, "the task's steps draw random numbers", applies=False)
+        return Offer(True, "the task has constraints and is deterministic given its hidden "
+                     "values: the constrained optimum, when the search needs at most "
+                     f"{AUTO_BELIEFS:,} beliefs and {AUTO_SECONDS:g} s")
+
+    def auto_settings(self, settings):
+        return ConstrainedExactSettings(AUTO_BELIEFS, AUTO_SECONDS)
+
+    def solve(self, model, settings: ConstrainedExactSettings, budget: Budget,
+              progress=None) -> Solution:
+        from ..exact import exact_graph
+        from ..exact_constrained import ConstrainedExactSolver as Search
+        from ..exact_result import ExactRefused
+        limit = settings.time_limit if budget.time_limit is None else budget.time_limit
+        try:
+            result = Search(model, settings.max_beliefs, limit).solve()
+            graph = exact_graph(result, model)
+        except ExactRefused as exc:
+            raise SolverRefused(str(exc), exc.hint,
+                                f"the exact constrained search stopped: {exc}") from None
+        notes = [f"the exact constrained optimum over {result.beliefs:,} beliefs: the "
+                 f"constraints are kept with probability {result.kept:.4f}"]
+        if result.kept <= 0:
+            notes.append("no policy keeps the constraints in any trial, so the plan is the "
+                         "best by reward (this is a proof: the search was exhaustive)")
+        return Solution(graph, result.value, 1, True, notes, constraint_value=result.kept,
+                        value_method="exact")
