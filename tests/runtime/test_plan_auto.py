@@ -36,12 +36,24 @@ def test_auto_falls_back_to_pgi_past_its_belief_budget(tmp_path, capsys, monkeyp
     assert summary["solver_reason"].startswith("the exact search stopped: more than 50 beliefs")
 
 
-def test_auto_keeps_constraints_with_cpgi(tmp_path, capsys):
+def test_auto_keeps_constraints_exactly_when_the_search_fits(tmp_path, capsys):
+    summary, doc = planned(tmp_path, capsys, TASK, "-p", "boxes=3", "--prefs",
+                           "tasks/prefs/no_yellow_on_level_1.yaml", "-p", "yellow_boxes=1")
+    assert summary["solver"] == doc["solver"]["name"] == "cexact"
+    assert "constraints" in summary["solver_reason"]
+    assert doc["solver"]["settings"]["objective"] == "constraint"   # replans with cPGI
+
+
+def test_auto_keeps_constraints_with_cpgi_past_the_exact_search(tmp_path, capsys,
+                                                                monkeypatch):
+    from ipu.runtime.solvers import constrained_exact
+    monkeypatch.setattr(constrained_exact, "AUTO_BELIEFS", 5)
     summary, _ = planned(tmp_path, capsys, TASK, "-p", "boxes=3", "--prefs",
                          "tasks/prefs/no_yellow_on_level_1.yaml", "-p", "yellow_boxes=1",
                          "--solver", "auto", "--iterations", "3", "--width", "5")
     assert summary["solver"] == "cpgi"
-    assert "constraint" in summary["solver_reason"]
+    assert summary["solver_reason"].startswith("the exact constrained search stopped: "
+                                               "more than 5 beliefs")
 
 
 # a stochastic task: hsvi when small, pgi when big (tests/runtime/test_plan_hsvi.py)
