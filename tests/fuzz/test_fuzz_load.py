@@ -7,7 +7,7 @@ the whole semantic check. Each mutant must either check, or raise ``TaskError`` 
 ``TaskErrors`` whose every error has a position in the mutant (file:line:col) and
 renders; any other exception, or a hang, is a bug.
 
-The default run keeps to about a minute; ``-m slow`` runs many more examples:
+The default run tries 300 mutants; ``-m slow`` runs 10,000:
 
     .venv/bin/python -m pytest tests/fuzz -m slow
 """
@@ -220,7 +220,9 @@ def test_sources_check():
         front_end(text)
 
 
-@settings(max_examples=1000, **FUZZ)
+# Every example loads and checks a whole task file: 300 by default, the long tail of
+# 10,000 with the slow checks.
+@settings(max_examples=300, **FUZZ)
 @given(mutants())
 def test_mutants_fail_cleanly(text):
     front_end(text)

@@ -37,13 +37,31 @@ plots:
 """
 
 
-@pytest.fixture
-def folder(tmp_path, shared_cache, monkeypatch):
-    monkeypatch.setenv("IPU_CACHE_DIR", str(shared_cache))
-    where = tmp_path / "experiments"
+def write_experiment(tmp: Path) -> Path:
+    where = tmp / "experiments"
     where.mkdir()
     (where / "e3.yaml").write_text(TINY.format(task=ROOT / "tasks" / "box_stacking.yaml"))
     return where
+
+
+@pytest.fixture
+def folder(tmp_path, shared_cache, monkeypatch):
+    monkeypatch.setenv("IPU_CACHE_DIR", str(shared_cache))
+    return write_experiment(tmp_path)
+
+
+@pytest.fixture(scope="module")
+def one_worker(tmp_path_factory, shared_cache):
+    """(folder, results): the tiny experiment run once on one process, for the module;
+    the tests that compare runs compare theirs with it."""
+    tmp = tmp_path_factory.mktemp("experiments")
+    where, out = write_experiment(tmp), tmp / "one"
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("IPU_CACHE_DIR", str(shared_cache))
+        status = main(["experiments", "--from", str(where), "--out", str(out), "--quiet",
+                       "--workers", "1"])
+    assert status == 0
+    return where, out
 
 
 def run(capsys, folder, out, *more) -> int:
@@ -57,9 +75,8 @@ def numbers(out: Path) -> list:
             for j in e["jobs"]]
 
 
-def test_tables_verdicts_plots_and_raw_numbers(folder, tmp_path, capsys):
-    out = tmp_path / "results"
-    assert run(capsys, folder, out, "--workers", "1") == 0
+def test_tables_verdicts_plots_and_raw_numbers(one_worker):
+    _, out = one_worker
     readme = (out / "README.md").read_text()
     assert "## E3: Boxes of sizes 1..n" in readme and "**Thesis** (§5.2.1)" in readme
     assert "| exactly n-1 actions | holds in all 2 settings | reproduced |" in readme
@@ -72,11 +89,15 @@ def test_tables_verdicts_plots_and_raw_numbers(folder, tmp_path, capsys):
     assert all("reward" in r or "value" in r for _, _, r in jobs)
 
 
-def test_a_rerun_reads_the_cache_and_two_workers_give_the_same_numbers(folder, tmp_path,
-                                                                        capsys):
+def test_a_rerun_reads_the_cache_and_two_workers_give_the_same_numbers(one_worker, tmp_path,
+                                                                        shared_cache, capsys,
+                                                                        monkeypatch):
+    monkeypatch.setenv("IPU_CACHE_DIR", str(shared_cache))
+    folder, first = one_worker
     one, two = tmp_path / "one", tmp_path / "two"
-    assert run(capsys, folder, one, "--workers", "1") == 0
+    shutil.copytree(first, one)                 # a copy of the first run, then its rerun
     cached = {p.name: p.stat().st_mtime_ns for p in (one / "cache").iterdir()}
+    assert cached
     assert run(capsys, folder, one, "--workers", "1") == 0
     assert {p.name: p.stat().st_mtime_ns for p in (one / "cache").iterdir()} == cached
     assert run(capsys, folder, two, "--workers", "2") == 0
@@ -85,10 +106,11 @@ def test_a_rerun_reads_the_cache_and_two_workers_give_the_same_numbers(folder, t
     assert strip(numbers(one)) == strip(numbers(two))
 
 
-def test_a_dask_cluster_gives_the_same_numbers(folder, tmp_path, capsys):
+def test_a_dask_cluster_gives_the_same_numbers(one_worker, tmp_path, shared_cache, capsys,
+                                              monkeypatch):
     distributed = pytest.importorskip("distributed")
-    one = tmp_path / "one"
-    assert run(capsys, folder, one, "--workers", "1") == 0
+    monkeypatch.setenv("IPU_CACHE_DIR", str(shared_cache))
+    folder, one = one_worker
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   host="127.0.0.1", dashboard_address=None) as cluster:
         dask = tmp_path / "dask"
