@@ -6,7 +6,7 @@ import numpy as np
 
 from . import passes
 from .execute import ModelWorld
-from .planner import planner_for
+from .bound_passes import passes_for
 from .simulate import SIMULATION_STEPS, oracle_mask, summarize
 from .tracking import ParticleBelief
 
@@ -15,7 +15,7 @@ def simulate_random(model, episodes: int, seed: int, max_steps: int = 100_000):
     """The random baseline runs until a terminal state (the thesis let it run on), or
     until the task's horizon when it has one."""
     S0 = model.sample_initial(episodes, seed + 7919)
-    out = planner_for(model).random_episodes(S0, model.n_actions, oracle_mask(model),
+    out = passes_for(model).random_episodes(S0, model.n_actions, oracle_mask(model),
                                              float(model.discount), seed + 104729,
                                              model.n_uniforms, max_steps)
     return summarize(model, *out)
@@ -28,7 +28,7 @@ def simulate_greedy(model, episodes: int, seed: int, particles: int = 300,
     Where reward comes only at the end (box stacking) it acts at random until one
     action can finish the task, then takes it: the baseline that shows what planning
     ahead is worth."""
-    p = planner_for(model)
+    p = passes_for(model)
     S0 = model.sample_initial(episodes, seed + 7919)
     limit = max_steps or model.horizon or SIMULATION_STEPS
     gamma, is_oracle = float(model.discount), oracle_mask(model)

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .particles import initial_particles, support_size
-from .planner import planner_for
+from .bound_passes import passes_for
 from .simulate import oracle_mask, raise_faults
 
 FRESH_SEED = 7_777_777           # apart from planning's and simulate's default streams
@@ -58,7 +58,7 @@ def _weighted_episodes(model, graph, S0, W0, seed: int) -> tuple[float, float, f
     of that mean (as for independent draws: an upper bound for stratified copies), and
     the weighted share of episodes that kept every constraint."""
     limit = model.horizon or 1000
-    disc, _, final, kept, _ = planner_for(model).episodes(
+    disc, _, final, kept, _ = passes_for(model).episodes(
         np.ascontiguousarray(S0), graph.action, graph.next, graph.periodic,
         float(model.discount), seed, model.n_uniforms, oracle_mask(model), limit)
     raise_faults(model, final)

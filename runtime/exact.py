@@ -99,9 +99,9 @@ class CompiledExactSolver:
         from numba import types
         from numba.typed import Dict
 
-        from .planner import planner_for
+        from .bound_passes import passes_for
         self.m, self.max_beliefs = model, max_beliefs
-        self.planner = planner_for(model)
+        self.planner = passes_for(model)
         self.memo = Dict.empty(types.UniTuple(types.int64, 2), types.UniTuple(types.float64, 2))
         # a state's key -> its value were its hidden values known (the bound)
         self.known = Dict.empty(types.UniTuple(types.int64, 2), types.float64)
@@ -264,7 +264,7 @@ def solve_exact(model, max_beliefs: int | None = None,
     ``time_limit`` (seconds) stops the stochastic search."""
     if not model.n_uniforms:
         limit = {} if max_beliefs is None else {"max_beliefs": max_beliefs}
-        from .planner import is_compiled
+        from .bound_passes import is_compiled
         if is_compiled(model):
             return CompiledExactSolver(model, **limit).solve()
         return ExactSolver(model, **limit).solve()

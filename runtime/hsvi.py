@@ -589,7 +589,7 @@ def flat_model_of(model, max_states: int = MAX_STATES) -> SparseModel:
     from ipu.compiler.reference import effects_draw
 
     from .flat_build import build
-    from .planner import is_compiled
+    from .bound_passes import is_compiled
     if is_compiled(model) and not effects_draw(model.task):
         return build(model, max_states)
     return from_flat(enumerate_model(model.task, min(max_states, EXPORT_STATES)))

@@ -7,7 +7,7 @@ from collections import defaultdict
 
 import numpy as np
 
-from .planner import planner_for
+from .bound_passes import passes_for
 from .reach import periods_for
 from .rng import uniform
 
@@ -29,7 +29,7 @@ def node_statistics(model, graph, S0, seed: int) -> dict:
     in later periods)."""
     k = model.kernels
     periods = _periods(model, graph, S0.shape[0])
-    states, node, weight, count = planner_for(model).forward(
+    states, node, weight, count = passes_for(model).forward(
         S0, np.full(S0.shape[0], 1.0 / S0.shape[0]), graph.action, graph.next,
         graph.periodic, periods, float(model.discount), seed, model.n_uniforms)
     names = list(model.layout.names)

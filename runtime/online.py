@@ -23,7 +23,7 @@ from numba.typed import Dict
 
 from . import online_search
 from .pgi import SettingsError
-from .planner import planner_for
+from .bound_passes import passes_for
 from .reach import horizon_for
 from .simulate import oracle_mask
 
@@ -101,7 +101,7 @@ class OnlinePlanner:
     def __init__(self, model, settings: OnlineSettings, clock=time.perf_counter):
         settings.validate()
         self.model, self.settings, self.clock = model, settings, clock
-        self.passes = planner_for(model)
+        self.passes = passes_for(model)
         self.kernels = self.passes.kernel_table
         self.is_oracle = oracle_mask(model)
         self.gamma = float(model.discount)

@@ -18,7 +18,7 @@ from numba.typed import Dict
 from . import passes
 from .graph import PolicyGraph
 from .particles import initial_particles, merge_identical
-from .planner import planner_for
+from .bound_passes import passes_for
 from .reach import horizon_for, measure_reach, periods_for
 from .budgets import out_of_time
 
@@ -136,7 +136,7 @@ def plan_pgi(model, settings: PGISettings, progress=None, initial=None) -> PlanR
     objective = OBJECTIVES[settings.objective]
     best, best_key, history, stall, infeasible, restarts = graph.copy(), None, [], 0, 0, 0
     runner_up: dict = {}                 # (layer, node) -> its second-best action
-    p = planner_for(model)
+    p = passes_for(model)
     has_goal = bool(getattr(model, "has_goal", True))
     converged = timed_out = False
     for it in range(1, settings.iterations + 1):
@@ -185,7 +185,7 @@ def plan_pgi(model, settings: PGISettings, progress=None, initial=None) -> PlanR
 def require_a_legal_action(model, settings, initial=None) -> None:
     """SettingsError when no action is legal in every state of the start (the prior's
     first particles, or ``initial``): there is nothing to plan."""
-    p = planner_for(model)
+    p = passes_for(model)
     S = model.sample_initial(min(settings.particles, 100), settings.seed) \
         if initial is None else np.ascontiguousarray(initial[0], np.int32)
     if not any(p._legal_all(S, a) for a in range(model.n_actions)):

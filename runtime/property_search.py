@@ -156,8 +156,8 @@ def explore(model, walks: int, seed: int, max_steps: int) -> FastWalks:
     """``walks`` compiled random walks (runtime/fast_walks.py) against every property."""
     from . import fast_walks
     from .kernel_table import property_table
-    from .planner import planner_for
-    table, props = planner_for(model).kernel_table, property_table(model.kernels)
+    from .bound_passes import passes_for
+    table, props = passes_for(model).kernel_table, property_table(model.kernels)
     kinds = np.array([fast_walks.KINDS.index(p.kind) for p in model.task.properties],
                      np.int64)
     traces, states = [None] * len(kinds), 0

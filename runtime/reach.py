@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from .graph import PolicyGraph
-from .planner import planner_for
+from .bound_passes import passes_for
 
 
 def measure_reach(model, graph: PolicyGraph, S0, W0, seed: int, periods: int = 0) -> None:
@@ -14,7 +14,7 @@ def measure_reach(model, graph: PolicyGraph, S0, W0, seed: int, periods: int = 0
     node. The executor replans where an observation leads to a node of reach 0."""
     if not periods:
         periods = periods_for(float(model.discount), graph.length) if graph.periodic else 1
-    _, node, weight, count = planner_for(model).forward(
+    _, node, weight, count = passes_for(model).forward(
         S0, W0, graph.action, graph.next, graph.periodic, periods, float(model.discount),
         seed, model.n_uniforms)
     graph.reach[:] = 0.0

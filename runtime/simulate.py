@@ -9,7 +9,7 @@ import numpy as np
 
 from . import passes
 from .graph import PolicyGraph
-from .planner import planner_for
+from .bound_passes import passes_for
 
 STUCK = passes.STUCK
 SIMULATION_STEPS = 1000          # an episode's steps when the task has no horizon
@@ -55,7 +55,7 @@ def simulate_graph(model, graph: PolicyGraph, episodes: int, seed: int,
     """Episodes from fresh initial states (seeded apart from planning's particles)."""
     S0 = model.sample_initial(episodes, seed + 7919)
     limit = max_steps or (model.horizon or SIMULATION_STEPS)
-    out = planner_for(model).episodes(S0, graph.action, graph.next, graph.periodic,
+    out = passes_for(model).episodes(S0, graph.action, graph.next, graph.periodic,
                                       float(model.discount), seed + 104729, model.n_uniforms,
                                       oracle_mask(model), limit)
     return summarize(model, *out)

@@ -27,7 +27,7 @@ from collections import defaultdict
 import numpy as np
 
 from .particles import initial_particles, merge_identical
-from .planner import planner_for
+from .bound_passes import passes_for
 from .users import answers_of
 
 
@@ -50,7 +50,7 @@ class ParticleBelief:
         self._start: tuple[np.ndarray, np.ndarray] | None = None   # set by a re-anchor
         hidden = set(model.hidden_slots)
         self.observable = np.array([i not in hidden for i in range(model.state_size)])
-        self._passes = planner_for(model)
+        self._passes = passes_for(model)
 
     # ------------------------------------------------------------ updating
 

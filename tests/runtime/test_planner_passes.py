@@ -23,7 +23,7 @@ EXERCISE = textwrap.dedent("""
     from ipu.runtime.execute import ModelWorld
     from ipu.runtime.pgi import PGISettings, plan_pgi
     from ipu.runtime.exact import solve_exact
-    from ipu.runtime.planner import ENTRY_POINTS
+    from ipu.runtime.bound_passes import ENTRY_POINTS
     from ipu.runtime.precompile import compile_passes, exact_signatures
     from ipu.runtime.simulate import simulate_graph
     from ipu.runtime.tracking import ParticleBelief

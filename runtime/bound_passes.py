@@ -1,7 +1,7 @@
 """The planning passes bound to one task's kernels.
 
 The passes (runtime/passes.py) are compiled once for all tasks and take the task's
-kernel table as their first argument; ``planner_for(model)`` returns them with the
+kernel table as their first argument; ``passes_for(model)`` returns them with the
 model's table filled in, so callers write ``p.forward(S0, W0, ...)``.
 """
 
@@ -18,7 +18,7 @@ ENTRY_POINTS = ("forward", "improve_node", "step_all", "_legal_all", "filter_ste
                 "expected_rewards", "episodes", "random_episodes")
 
 
-class Planner:
+class BoundPasses:
     """The entry points of runtime/passes.py with one task's kernel table bound."""
 
     def __init__(self, table):
@@ -27,7 +27,7 @@ class Planner:
             setattr(self, name, partial(getattr(passes, name), table))
 
 
-_bound: dict[str, Planner] = {}
+_bound: dict[str, BoundPasses] = {}
 
 
 def is_compiled(model) -> bool:
@@ -36,11 +36,11 @@ def is_compiled(model) -> bool:
     return name is not None and name in sys.modules
 
 
-def planner_for(model) -> Planner:
+def passes_for(model) -> BoundPasses:
     """The passes bound to ``model``'s compiled kernels."""
     if not is_compiled(model):
         raise TypeError("planning needs a compiled Model (its kernels must be a module)")
     name = model.kernels.__name__
     if name not in _bound:
-        _bound[name] = Planner(kernel_table(model.kernels))
+        _bound[name] = BoundPasses(kernel_table(model.kernels))
     return _bound[name]
