@@ -1,11 +1,13 @@
 """The exact solver on box stacking: time, beliefs and the optimal policy's width.
 
-    .venv/bin/python bench/bench_exact.py [--boxes 2 .. 9] [--runs 3] [--settings]
+    .venv/bin/python bench/bench_exact.py [--boxes 2 .. 10] [--runs 3] [--settings]
 
 For each n of the basic problem: the compiled search modulo swaps of the identical
-boxes (the default), the compiled search without symmetry (up to --plain-up-to boxes)
-and the readable reference ExactSolver (up to --reference-up-to), each timed warm as
-the median of --runs runs; the beliefs each memoised, and the most nodes one time step
+boxes with branch and bound (the default), the same without pruning (up to
+--unpruned-up-to boxes), without symmetry (up to --plain-up-to) and the readable
+reference ExactSolver (up to --reference-up-to), each timed warm as the median of
+--runs runs (one run past 8 boxes for the unpruned search); the beliefs each valued,
+the states whose full-information value bounds them, and the most nodes one time step
 of the optimal policy's graph needs (beliefs that go on alike share a node). With
 --settings also the thesis' other box-stacking settings at 5 boxes: every height
 limit 0..4 with and without 5 questions, and the weights setting with k = 2..5 cells.
@@ -40,18 +42,28 @@ def width(result, model) -> int:
     return int(max((graph.reach[t] > 0).sum() for t in range(graph.length)))
 
 
+def pruned(model, **options):
+    """(result, states bounding it) of the branch-and-bound search."""
+    solver = CompiledExactSolver(model, **options)
+    return solver.solve(), len(solver.known)
+
+
 def basic(args) -> None:
-    print("| n | optimum | beliefs (modulo swaps) | s | beliefs (plain) | s | reference s "
-          "| graph width |")
-    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    print("| n | optimum | beliefs | states bounding them | s | beliefs (unpruned) | s | "
+          "beliefs (no symmetry) | s | reference s | graph width |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for n in args.boxes:
         model = load(TASK, boxes=n)
-        runs = args.runs if n <= 8 else 1
-        result, seconds = timed(lambda: CompiledExactSolver(model).solve(), runs)
-        plain = reference = "—"
-        plain_s = "—"
+        (result, states), seconds = timed(lambda: pruned(model), args.runs)
+        unpruned = plain = reference = "—"
+        unpruned_s = plain_s = "—"
+        if n <= args.unpruned_up_to:
+            runs = args.runs if n <= 8 else 1
+            r, s = timed(lambda: CompiledExactSolver(model, prune=False).solve(), runs)
+            assert abs(r.value - result.value) < 1e-9
+            unpruned, unpruned_s = f"{r.beliefs:,}", f"{s:.2f}"
         if n <= args.plain_up_to:
-            r, s = timed(lambda: CompiledExactSolver(model, symmetry=False).solve(), runs)
+            (r, _), s = timed(lambda: pruned(model, symmetry=False), args.runs)
             assert abs(r.value - result.value) < 1e-9
             plain, plain_s = f"{r.beliefs:,}", f"{s:.2f}"
         if n <= args.reference_up_to:
@@ -59,13 +71,14 @@ def basic(args) -> None:
             r = ExactSolver(model).solve()
             reference = f"{time.perf_counter() - start:.2f}"
             assert abs(r.value - result.value) < 1e-9
-        print(f"| {n} | {result.value:.4f} | {result.beliefs:,} | {seconds:.2f} | {plain} | "
-              f"{plain_s} | {reference} | {width(result, model)} |", flush=True)
+        print(f"| {n} | {result.value:.4f} | {result.beliefs:,} | {states:,} | {seconds:.2f} | "
+              f"{unpruned} | {unpruned_s} | {plain} | {plain_s} | {reference} | "
+              f"{width(result, model)} |", flush=True)
 
 
 def settings(args) -> None:
-    print("\n| setting | optimum | beliefs | s | graph width |")
-    print("|---|---:|---:|---:|---:|")
+    print("\n| setting | optimum | beliefs | s | beliefs (unpruned) | s | graph width |")
+    print("|---|---:|---:|---:|---:|---:|---:|")
     cases = [(f"5 boxes, height limit {h}, {q} questions", dict(boxes=5, height_limit=h,
                                                                  questions=q))
              for h in range(5) for q in (0, 5)]
@@ -74,14 +87,17 @@ def settings(args) -> None:
     for label, params in cases:
         model = load(TASK, **params)
         result, seconds = timed(lambda: CompiledExactSolver(model).solve(), args.runs)
+        r, s = timed(lambda: CompiledExactSolver(model, prune=False).solve(), args.runs)
+        assert abs(r.value - result.value) < 1e-9
         print(f"| {label} | {result.value:.4f} | {result.beliefs:,} | {seconds:.2f} | "
-              f"{width(result, model)} |", flush=True)
+              f"{r.beliefs:,} | {s:.2f} | {width(result, model)} |", flush=True)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--boxes", type=int, nargs="*", default=list(range(2, 10)))
+    ap.add_argument("--boxes", type=int, nargs="*", default=list(range(2, 11)))
     ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--unpruned-up-to", type=int, default=8)
     ap.add_argument("--plain-up-to", type=int, default=6)
     ap.add_argument("--reference-up-to", type=int, default=5)
     ap.add_argument("--settings", action="store_true")

@@ -8,10 +8,13 @@ from dataclasses import dataclass
 
 from .base import Budget, Offer, Solution, Solver, SolverRefused, ignored_constraints
 
-# auto tries the exact search up to this many beliefs before it moves on: box
-# stacking's 10 boxes need 2,662,123 (about 10 minutes on a 2-core machine, where PGI's
-# plan is 28% worse); each box has multiplied the beliefs by 4 to 5.
-AUTO_EXACT_BELIEFS = 3_000_000
+# auto tries the exact search up to this many beliefs before it moves on. With branch
+# and bound box stacking's 10 boxes need 30,786 (a few seconds; PGI's plan is 28% worse
+# after about 100 s), each box multiplying them by about 2.3, so this leaves room for
+# three boxes more; a belief costs 0.1-0.3 ms on a 2-core machine, so a task that
+# passes the limit is given up after one to three minutes, not after the ten that the
+# earlier limit of 3,000,000 (sized for the search without a bound) took.
+AUTO_EXACT_BELIEFS = 500_000
 # ... and a stochastic task with a horizon for this many seconds (its outcomes are
 # enumerated in Python: a task of 100,000 beliefs takes about a minute)
 AUTO_EXACT_SECONDS = 30.0
