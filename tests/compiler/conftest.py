@@ -1,8 +1,13 @@
-"""Fixtures: every task configuration compiled once per session into a temporary cache.
+"""Fixtures: every task configuration compiled once per run, into the run's shared cache
+(tests/conftest.py), so a configuration other files compile too is compiled once.
 
-Numba compiles one function at a time per process, so the configurations are compiled
-in background processes (two at a time) as soon as the first test asks for one; a test
-then waits only for its own configuration and loads it from the cache.
+Numba compiles one function at a time per process, so in a run on one process the
+configurations are compiled in background processes (two at a time) as soon as the
+first test asks for one; a test then waits only for its own configuration and loads it
+from the cache. Under pytest-xdist every core runs a worker already: there each
+configuration is compiled when a test first asks for it, in the worker itself (a
+background process would cost its own start and compile what this worker may never
+use).
 """
 
 from __future__ import annotations
@@ -31,6 +36,9 @@ class Background:
         self._fill()
 
     def _start(self, cid):
+        if is_cached(cid, self.cache_dir):    # another process of the run compiled it
+            self.running[cid] = None
+            return
         cmd = [sys.executable, str(HERE / "kernel_diff.py"), cid, str(self.cache_dir)]
         self.running[cid] = subprocess.Popen(cmd, stdout=subprocess.DEVNULL,
                                              stderr=subprocess.PIPE, cwd=HERE.parents[1])
@@ -46,41 +54,47 @@ class Background:
             self.pending.remove(cid)
             self._start(cid)
         proc = self.running.pop(cid)
-        _, err = proc.communicate()
         self.done.add(cid)
+        if proc is None:
+            self._fill()
+            return
+        _, err = proc.communicate()
         self._fill()
         if proc.returncode != 0:
             raise RuntimeError(f"compiling {cid} failed:\n{err.decode()[-3000:]}")
 
     def stop(self):
         for proc in self.running.values():
-            proc.kill()
-            proc.wait()
+            if proc is not None:
+                proc.kill()
+                proc.wait()
 
 
 @pytest.fixture(scope="session")
-def kernel_cache(tmp_path_factory) -> Path:
-    """A fresh cache per session; IPU_TEST_CACHE_DIR keeps one across sessions (faster
-    reruns while working on the tests; it never changes what is tested)."""
-    keep = os.environ.get("IPU_TEST_CACHE_DIR")
-    return Path(keep) if keep else tmp_path_factory.mktemp("ipu-kernels")
+def kernel_cache(shared_cache) -> Path:
+    """The run's cache of compiled tasks (fresh per run; IPU_TEST_CACHE_DIR keeps one
+    across runs, see tests/conftest.py)."""
+    return shared_cache
 
 
 @pytest.fixture(scope="session")
 def pairs(kernel_cache):
     """pairs(config_id) -> Pair (compiled model + interpreter), each made once."""
-    background = Background(kernel_cache, CONFIG_IDS)
+    background = None if os.environ.get("PYTEST_XDIST_WORKER") else \
+        Background(kernel_cache, CONFIG_IDS)
     made = {}
 
     def get(cid: str) -> Pair:
         if cid not in made:
             assert cid in BY_ID, cid
-            background.wait(cid)
-            made[cid] = Pair.of(cid, kernel_cache)
+            if background is not None:
+                background.wait(cid)
+            made[cid] = Pair.of(cid, kernel_cache)      # compiles it if need be
         return made[cid]
 
     yield get
-    background.stop()
+    if background is not None:
+        background.stop()
 
 
 def pytest_collection_modifyitems(session, config, items):

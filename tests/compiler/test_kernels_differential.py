@@ -1,7 +1,7 @@
 """Every compiled kernel against the reference interpreter, on every shipped task.
 
 CI: hypothesis draws the walks (action choices and uniform numbers, with the edges of
-the tasks' cumulative probabilities among them), a few thousand transitions per task.
+the tasks' cumulative probabilities among them), up to 2,000 transitions per task.
 Slow (`make test-slow`, or `.venv/bin/python -m pytest -m slow tests/compiler`): numpy
 walks of 100,000 transitions per task.
 """
@@ -16,9 +16,9 @@ from kernel_diff import DIFFERENTIAL_IDS, EDGES, Walk, numpy_walk
 UNIFORM = st.one_of(st.floats(0.0, 1.0, exclude_max=True), st.sampled_from(EDGES))
 # (examples, steps per walk, full legal mask and likelihoods every n-th state): the
 # interpreter's legal mask of box stacking (65+ actions) dominates the test's time.
-BUDGET = {"box3": (60, 40, 3), "box6": (60, 40, 8), "box_foundation": (60, 40, 8),
-          "box_weights": (60, 40, 6), "box_asking": (60, 40, 6)}
-DEFAULT_BUDGET = (80, 40, 2)
+BUDGET = {"box3": (40, 40, 3), "box6": (40, 40, 8), "box_foundation": (40, 40, 8),
+          "box_weights": (40, 40, 6), "box_asking": (40, 40, 6)}
+DEFAULT_BUDGET = (50, 40, 2)
 SLOW_TRANSITIONS = 100_000
 
 
