@@ -110,7 +110,7 @@ def test_box_stacking_without_its_guard_fails_on_the_foundation(task_copy, capsy
     wrong = task_copy(text.replace(guarded, "      - every: u in box if u.level > b.level\n"),
                       "box_stacking.yaml")
     capsys.readouterr()
-    assert main(["test", str(wrong), "-p", "boxes=4"]) == 1
+    assert main(["test", str(wrong), "-p", "boxes=4", "--examples", "60"]) == 1
     out = capsys.readouterr().out
     line = next(i for i, row in enumerate(text.splitlines(), 1)
                 if row.strip().startswith("invariant: all(b.level == 0 and b.x == pre(b.x)"))

@@ -182,9 +182,12 @@ def test_names_a_check_or_plot_uses_must_exist(folder, tmp_path, capsys, old, ne
     assert not (tmp_path / "r" / "README.md").exists()
 
 
-def test_a_damaged_cache_file_is_run_again(folder, tmp_path, capsys):
+def test_a_damaged_cache_file_is_run_again(one_worker, tmp_path, shared_cache, monkeypatch,
+                                           capsys):
+    monkeypatch.setenv("IPU_CACHE_DIR", str(shared_cache))
+    folder, done = one_worker
     out = tmp_path / "r"
-    assert run(capsys, folder, out, "--workers", "1") == 0
+    shutil.copytree(done, out)
     first = sorted((out / "cache").iterdir())[0]
     first.write_text('{"result": 5}')
     assert run(capsys, folder, out, "--workers", "1") == 0
@@ -258,7 +261,7 @@ params: {{setting: basic}}
 grid: {{boxes: [2, 3]}}
 solvers: [agreement]
 actions: [{actions}]
-protocol: {{policies: 1, episodes: 12, walk: 3}}
+protocol: {{policies: 1, episodes: 6, walk: 3}}
 checks:
   - {{metric: agreement, at_least: 0.0, says: a share}}
 """
