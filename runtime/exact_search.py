@@ -16,9 +16,9 @@ entry (``belief_key``).
 The search is branch and bound: an action's outcomes are bounded by their values were
 the hidden values known (``full_information_value``, an exhaustive search over single
 states, memoised apart, far smaller than the belief search: 42,184 states against
-2,662,123 beliefs for box stacking's 10 boxes), actions are tried best bound first and
-those whose bound cannot beat the best value found are not searched. Every memoised
-value stays exact.
+2,662,123 beliefs for box stacking's 10 boxes, of which the bounded search values
+30,786), actions are tried best bound first and those whose bound cannot beat the
+best value found are not searched. Every memoised value stays exact.
 
 Like runtime/passes.py these functions take the task's kernel table and are compiled
 once for all tasks (``runtime/precompile.py`` compiles them at install).
@@ -543,7 +543,8 @@ def solve(kernels, states, w0, gamma, n_actions, limit, max_depth, memo, known, 
     where the grouping of its outcomes by observation has got to, and sums so far.
 
     With ``prune``, branch and bound: a belief's actions are tried best bound first
-    (_upper_q, the value were the hidden values revealed after the action), an action
+    (_rank_by_bound, the value were the hidden values revealed after the action, read
+    from each state's row of Q* values, _rows_of), an action
     whose bound is no better than the best value found is not searched, and an action
     under way is dropped as soon as its bound, tightened by the exact values of the
     outcomes searched so far, falls to the best. The memo holds exact values only,
