@@ -17,7 +17,14 @@ SETTINGS = [dict(boxes=n) for n in (2, 3, 4, 5, 6)] + [
     dict(boxes=4, setting="weights", cells=k) for k in (2, 3)]
 
 
-@pytest.mark.parametrize("params", SETTINGS, ids=lambda p: ",".join(
+# one of each family by default (plain, height limit with questions, weights); the
+# rest with the slow checks: each setting is a model of its own to compile
+DEFAULT = (dict(boxes=5), dict(boxes=4, height_limit=2, questions=5),
+           dict(boxes=4, setting="weights", cells=2))
+
+
+@pytest.mark.parametrize("params", [p if p in DEFAULT else pytest.param(
+    p, marks=pytest.mark.slow) for p in SETTINGS], ids=lambda p: ",".join(
     f"{k}={v}" for k, v in p.items()))
 def test_the_pruned_search_finds_the_unpruned_optimum(box_model, params):
     model = box_model(**params)
@@ -58,9 +65,11 @@ def _walk_beliefs(model, solver, seed, steps=6):
     return beliefs
 
 
-@pytest.mark.parametrize("params", [dict(boxes=4), dict(boxes=5),
-                                    dict(boxes=4, height_limit=0, questions=5),
-                                    dict(boxes=4, setting="weights", cells=3)],
+@pytest.mark.parametrize("params", [
+    pytest.param(dict(boxes=4), marks=pytest.mark.slow), dict(boxes=5),
+    pytest.param(dict(boxes=4, height_limit=0, questions=5), marks=pytest.mark.slow),
+    pytest.param(dict(boxes=4, setting="weights", cells=3), marks=pytest.mark.slow),
+    dict(boxes=4, setting="weights", cells=2)],
                          ids=lambda p: ",".join(f"{k}={v}" for k, v in p.items()))
 def test_the_bound_is_never_below_an_actions_exact_value(box_model, params):
     model = box_model(**params)
@@ -94,7 +103,8 @@ def _prior_states(model):
     return np.ascontiguousarray([s for s, _ in support], np.int32)
 
 
-@pytest.mark.parametrize("params", [dict(boxes=4), dict(boxes=3, questions=2, height_limit=0)],
+@pytest.mark.parametrize("params", [dict(boxes=4), pytest.param(
+    dict(boxes=3, questions=2, height_limit=0), marks=pytest.mark.slow)],
                          ids=lambda p: ",".join(f"{k}={v}" for k, v in p.items()))
 def test_the_full_information_value_is_the_reference_value_of_one_state(box_model, params):
     model = box_model(**params)
@@ -120,7 +130,7 @@ def test_the_size_limit_holds_for_the_bound_search_too(box_model):
 
 
 def test_the_pruned_search_is_deterministic(box_model):
-    model = box_model(boxes=5, height_limit=1, questions=5)
+    model = box_model(boxes=4, height_limit=2, questions=5)
     first = CompiledExactSolver(model).solve()
     again = CompiledExactSolver(model).solve()
     assert first.beliefs == again.beliefs
@@ -128,7 +138,8 @@ def test_the_pruned_search_is_deterministic(box_model):
         {k: a for k, (a, _) in again.policy.items()}
 
 
-@pytest.mark.parametrize("params", [dict(boxes=5), dict(boxes=4, height_limit=0, questions=5)],
+@pytest.mark.parametrize("params", [dict(boxes=5), pytest.param(
+    dict(boxes=4, height_limit=0, questions=5), marks=pytest.mark.slow)],
                          ids=lambda p: ",".join(f"{k}={v}" for k, v in p.items()))
 def test_rows_shared_by_swapped_states_give_each_state_its_own_bounds(box_model, params):
     # the search steps each state once, sorted, and reads a belief's bounds from the
