@@ -208,25 +208,28 @@ def pomcp_row(key: str, args) -> dict:
             **timing(cpu, wall)}
 
 
-def rejection_refill(agent_models, particles: int):
+def rejection_refill(agent_models, particles: int, fresh):
     """A belief of ``particles`` states after (action, observation), by rejection from the
-    previous belief through the agent's own models (when POMCP's node has none)."""
+    previous belief through the agent's own models (when POMCP's node has none). When
+    no state of the previous belief fits (the true state was lost from it), the states
+    are drawn from ``fresh(state)``: the prior's hidden part, what is observable kept."""
     import pomdp_py
     transition, observation_model = agent_models
 
     def refill(previous, action, observation):
         states = list(previous.particles) if hasattr(previous, "particles") else \
             [previous.random() for _ in range(particles)]
-        kept = []
-        for _ in range(100 * particles):
-            s = transition.sample(random.choice(states), action)
-            if observation_model.sample(s, action) == observation:
-                kept.append(s)
-                if len(kept) == particles:
-                    break
-        if not kept:
-            raise RuntimeError("no particle fits the observation")
-        return pomdp_py.Particles(kept)
+        for draw in (lambda: random.choice(states), lambda: fresh(random.choice(states))):
+            kept = []
+            for _ in range(100 * particles):
+                s = transition.sample(draw(), action)
+                if observation_model.sample(s, action) == observation:
+                    kept.append(s)
+                    if len(kept) == particles:
+                        return pomdp_py.Particles(kept)
+            if kept:
+                return pomdp_py.Particles(kept)
+        raise RuntimeError("no state fits the observation")
     return refill
 
 
@@ -242,7 +245,9 @@ def make_tiger(particles):
         problem.agent.set_belief(pomdp_py.Particles.from_histogram(histogram, particles),
                                  prior=True)
         refill = rejection_refill((problem.agent.transition_model,
-                                   problem.agent.observation_model), particles)
+                                   problem.agent.observation_model), particles,
+                                  lambda s: TigerState(random.choice(["tiger-left",
+                                                                      "tiger-right"])))
         return problem, lambda p: False, refill
     return make
 
@@ -278,7 +283,9 @@ def make_rock_sample(n, k, particles):
         assert isinstance(problem.agent.reward_model, Reward)
         assert isinstance(problem.env.reward_model, Reward)
         refill = rejection_refill((problem.agent.transition_model,
-                                   problem.agent.observation_model), particles)
+                                   problem.agent.observation_model), particles,
+                                  lambda s: State(s.position, tuple(
+                                      RockType.random() for _ in rocks), s.terminal))
         return problem, lambda p: p.env.state.terminal, refill
     return make
 
