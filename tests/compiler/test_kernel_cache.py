@@ -33,10 +33,18 @@ def result(proc) -> dict:
     return json.loads(out)
 
 
+@pytest.fixture(scope="module")
+def compiled_tiger(tmp_path_factory):
+    """Tiger compiled once for the module, the way _compile_in compiles it, in a cache of
+    its own (an entry of the run's shared cache may have been written by a compile that
+    named the task file otherwise, and the generated file names it)."""
+    return _compile_in(tmp_path_factory.mktemp("tiger-cache"))
+
+
 @pytest.fixture
-def tiger_copy(pairs, kernel_cache, tmp_path):
-    """A private copy of the session's compiled tiger entry: (cache root, entry)."""
-    model = pairs("tiger").model
+def tiger_copy(compiled_tiger, tmp_path):
+    """A private copy of the module's compiled tiger entry: (cache root, entry)."""
+    model = compiled_tiger
     folder = Path(model.source_path).parent
     root = tmp_path / "cache"
     shutil.copytree(folder, root / folder.name)
