@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ipu.app.planning import PlanRequest, plan_task
+from ipu.app.planning import CONSTRAINED_SOLVERS, PlanRequest, plan_task
 from ipu.app.policies import load_policy_model as _load_policy_model
 from ipu.runtime.solvers import AUTO_ORDER, REGISTRY, SolverRefused
 
@@ -133,7 +133,7 @@ def run_plan(args) -> int:
     print(f"{args.output}: {plan.solver} policy, value {shown} after {s.iterations} "
           f"{s.steps_name} ({s.stop_words[not s.converged]}), planned in "
           f"{plan.plan_s:.2f} s (compile {plan.compile_s:.2f} s)")
-    if honest and plan.solver == "cpgi":
+    if honest and plan.solver in CONSTRAINED_SOLVERS:
         where = (f"of the {honest.episodes:,} fresh episodes" if honest.episodes
                  else "of trials (exactly)")
         print(f"  constraints kept in {100 * honest.constraint_rate:.1f}% {where}")

@@ -51,10 +51,20 @@ class ConstrainedExactSolver(Solver):
         except ExactRefused as exc:
             raise SolverRefused(str(exc), exc.hint,
                                 f"the exact constrained search stopped: {exc}") from None
+        estimate = _graph_value(model, graph, result)
         notes = [f"the exact constrained optimum over {result.beliefs:,} beliefs: the "
                  f"constraints are kept with probability {result.kept:.4f}"]
         if result.kept <= 0:
             notes.append("no policy keeps the constraints in any trial, so the plan is the "
                          "best by reward (this is a proof: the search was exhaustive)")
         return Solution(graph, result.value, 1, True, notes, constraint_value=result.kept,
-                        value_method="exact")
+                        estimate=estimate, value_method="exact")
+
+
+def _graph_value(model, graph, result):
+    """The graph's value and share of trials keeping the constraints, as cPGI's plans
+    report them (exact over a small prior), so that both solvers' figures compare."""
+    from ..evaluation import plan_value
+    from ..pgi import PGISettings, PlanResult
+    plan = PlanResult(graph, result.value, result.kept, 1, True, 0.0)
+    return plan_value(model, plan, PGISettings())

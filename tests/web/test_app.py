@@ -163,8 +163,10 @@ def test_plan_then_a_pymunk_trial_answering_every_question(client, out):
     assert started.status_code == 202
     plan = wait(client, "/api/plans/1", lambda j: j["state"] != "running")
     assert plan["state"] == "done", plan["error"]
-    assert plan["result"]["solver"] == "cpgi" and plan["result"]["constraint_rate"] == 1.0
-    assert plan["progress"] and (out / plan["result"]["policy"]).is_file()
+    # a small deterministic task with constraints: auto plans the constrained optimum
+    assert plan["result"]["solver"] == "cexact" and plan["result"]["constraint_rate"] == 1.0
+    assert plan["progress"] == []               # one exhaustive search: no iterations
+    assert (out / plan["result"]["policy"]).is_file()
     trial = client.post("/api/trials", json={"plan": 1, "world": "pymunk", "seed": 1}).json()
     url, answered = f"/api/trials/{trial['id']}", 0
     while True:

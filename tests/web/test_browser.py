@@ -133,7 +133,7 @@ def test_preferences_plan_and_a_trial_with_questions(server, page, shots, capsys
         page.locator(f"#{field}").fill(value)
     page.get_by_role("button", name="Plan").click()
     sync_api.expect(page.locator("#plan-result")).to_contain_text(
-        "cpgi policy", timeout=600_000)
+        "cexact policy", timeout=600_000)
     sync_api.expect(page.locator("#plan-result")).to_contain_text(
         "Preferences kept in 100.0% of trials")
     shots(page, "plan")
