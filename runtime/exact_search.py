@@ -116,6 +116,18 @@ def representatives(states, ids, wbits, members, cls_start, sig, rep):
 
 
 @njit(cache=True)
+def _sort_each_class(order, sig, cls_start):
+    """Sort ``order`` (member indices) by ``sig`` within each class's range, in place:
+    an insertion sort, since classes hold a handful of members."""
+    for c in range(cls_start.shape[0] - 1):
+        for x in range(cls_start[c] + 1, cls_start[c + 1]):
+            y = x
+            while y > cls_start[c] and sig[order[y - 1]] > sig[order[y]]:
+                order[y - 1], order[y] = order[y], order[y - 1]
+                y -= 1
+
+
+@njit(cache=True)
 def belief_key(states, ids, wbits, free, members, cls_start, sig):
     """The memo key of the belief of ``states`` (row i weighs ``wbits[ids[i]]``, the bits
     of its prior weight):
@@ -128,12 +140,7 @@ def belief_key(states, ids, wbits, free, members, cls_start, sig):
     k = ids.shape[0]
     n_members = members.shape[0]
     order = np.arange(n_members)
-    for c in range(cls_start.shape[0] - 1):
-        for x in range(cls_start[c] + 1, cls_start[c + 1]):        # insertion sort
-            y = x
-            while y > cls_start[c] and sig[order[y - 1]] > sig[order[y]]:
-                order[y - 1], order[y] = order[y], order[y - 1]
-                y -= 1
+    _sort_each_class(order, sig, cls_start)
     key1, key2 = np.uint64(k), np.uint64(k) * np.uint64(0x2545F4914F6CDD1D)
     salt1, salt2 = np.uint64(0x632BE59BD9B4E019), np.uint64(0x8CB92BA72F3D8DD7)
     for i in range(k):
@@ -182,12 +189,7 @@ def _state_key(state, free, members, cls_start, sig, order):
                 h = _absorb(h, state[slot], np.uint64(0x9E3779B97F4A7C15))
         sig[m] = h
         order[m] = m
-    for c in range(cls_start.shape[0] - 1):
-        for x in range(cls_start[c] + 1, cls_start[c + 1]):        # insertion sort
-            y = x
-            while y > cls_start[c] and sig[order[y - 1]] > sig[order[y]]:
-                order[y - 1], order[y] = order[y], order[y - 1]
-                y -= 1
+    _sort_each_class(order, sig, cls_start)
     salt1, salt2 = np.uint64(0x632BE59BD9B4E019), np.uint64(0x8CB92BA72F3D8DD7)
     h1, h2 = np.uint64(5), np.uint64(6)
     for f in range(free.shape[0]):
