@@ -164,3 +164,18 @@ def link_proxy():
     yield start
     for proxy in started:
         proxy.stop()
+
+
+@pytest.fixture(scope="session")
+def box_stacking_policy(tmp_path_factory, shared_cache) -> Path:
+    """A policy file of three-box stacking planned as `ipu plan` plans it by default,
+    once per worker, for the tests that run trials of it over the robot link."""
+    from ipu.cli.main import main
+    path = tmp_path_factory.mktemp("box-stacking-policy") / "p.json"
+    os.environ["IPU_CACHE_DIR"] = str(shared_cache)
+    try:
+        assert main(["plan", "tasks/box_stacking.yaml", "-p", "boxes=3", "-o", str(path),
+                     "--quiet"]) == 0
+    finally:
+        del os.environ["IPU_CACHE_DIR"]
+    return path

@@ -23,18 +23,6 @@ ODD_NUMBERS = [1e308, -1e308, 1000.0, 1000.0001, -1000.0001, 9999.0, 5e-324, 0, 
                10**18, 2**63, 7.0, 3.5, True, None, "0.1", [], {}]
 
 
-@pytest.fixture(scope="module")
-def policy(tmp_path_factory, shared_cache):
-    path = tmp_path_factory.mktemp("fuzz-link") / "p.json"
-    os.environ["IPU_CACHE_DIR"] = str(shared_cache)
-    try:
-        assert main(["plan", "tasks/box_stacking.yaml", "-p", "boxes=3", "-o", str(path),
-                     "--quiet"]) == 0
-    finally:
-        del os.environ["IPU_CACHE_DIR"]
-    return path
-
-
 def set_number(rng, message, history):
     poses = message["poses"]
     name = rng.choice(sorted(poses))
@@ -124,7 +112,7 @@ def run(policy, port, folder, capsys):
 
 
 @pytest.fixture(scope="module")
-def clean_actions(policy, tmp_path_factory, shared_cache):
+def clean_actions(box_stacking_policy, tmp_path_factory, shared_cache):
     """The actions of the trial when nobody lies."""
     from ipu.hardware.bridge import FakeBridge
     bridge = FakeBridge("127.0.0.1", 0, heartbeat=0.1)
@@ -132,7 +120,7 @@ def clean_actions(policy, tmp_path_factory, shared_cache):
     out = tmp_path_factory.mktemp("clean") / "out.json"
     os.environ["IPU_CACHE_DIR"] = str(shared_cache)
     try:
-        assert main(["run", str(policy), "--world", f"tcp://127.0.0.1:{bridge.port}",
+        assert main(["run", str(box_stacking_policy), "--world", f"tcp://127.0.0.1:{bridge.port}",
                      "--hidden", HIDDEN, "--json", "--log", str(out.with_suffix(".jsonl"))
                      ]) == 0
     finally:
@@ -142,7 +130,7 @@ def clean_actions(policy, tmp_path_factory, shared_cache):
 
 
 @pytest.mark.parametrize("seed", SEEDS)
-def test_a_hostile_link_ends_every_trial_cleanly(seed, policy, clean_actions, tmp_path,
+def test_a_hostile_link_ends_every_trial_cleanly(seed, box_stacking_policy, clean_actions, tmp_path,
                                                  capsys, monkeypatch, shared_cache,
                                                  bridge_with, link_proxy):
     monkeypatch.setenv("IPU_CACHE_DIR", str(shared_cache))
@@ -150,7 +138,7 @@ def test_a_hostile_link_ends_every_trial_cleanly(seed, policy, clean_actions, tm
     bridge = bridge_with()
     proxy = link_proxy(bridge, hostile)
     log, knowledge = tmp_path / "run.jsonl", tmp_path / "k.json"
-    status, out, err = run(policy, proxy.port, tmp_path, capsys)
+    status, out, err = run(box_stacking_policy, proxy.port, tmp_path, capsys)
     where = f"seed {seed}: {hostile.mutation.__name__} at motion {hostile.target}"
     assert status in (0, 2), f"{where}: exit {status}: {err}"
     assert "Traceback" not in err and "internal error" not in err, where

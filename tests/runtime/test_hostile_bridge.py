@@ -4,7 +4,6 @@ home, the log kept with the steps taken, exit 0) or a surprise that replans, nev
 internal error."""
 
 import json
-import os
 
 import pytest
 
@@ -13,20 +12,8 @@ from ipu.cli.main import main
 HIDDEN = "unknown_1.coin=1,unknown_2.coin=0"
 
 
-@pytest.fixture(scope="module")
-def policy(tmp_path_factory, shared_cache):
-    path = tmp_path_factory.mktemp("hostile") / "p.json"
-    os.environ["IPU_CACHE_DIR"] = str(shared_cache)
-    try:
-        assert main(["plan", "tasks/box_stacking.yaml", "-p", "boxes=3", "-o", str(path),
-                     "--json"]) == 0
-    finally:
-        del os.environ["IPU_CACHE_DIR"]
-    return path
-
-
 @pytest.fixture
-def trial(policy, tmp_path, capsys, monkeypatch, shared_cache):
+def trial(box_stacking_policy, tmp_path, capsys, monkeypatch, shared_cache):
     """trial(port, *options) -> (exit status, summary, log records, knowledge)."""
     monkeypatch.setenv("IPU_CACHE_DIR", str(shared_cache))
 
@@ -35,7 +22,7 @@ def trial(policy, tmp_path, capsys, monkeypatch, shared_cache):
         for f in (log, knowledge):
             f.unlink(missing_ok=True)
         capsys.readouterr()
-        status = main(["run", str(policy), "--world", f"tcp://127.0.0.1:{port}",
+        status = main(["run", str(box_stacking_policy), "--world", f"tcp://127.0.0.1:{port}",
                        "--hidden", HIDDEN, "--json", "--log", str(log),
                        "--knowledge", str(knowledge), "--command-timeout", "2", *options])
         out, run.err = capsys.readouterr()
